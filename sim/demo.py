@@ -88,6 +88,13 @@ def kinematics_figures(out: Path) -> list[Path]:
     return write_all(out)
 
 
+def election_rounds(out: Path) -> list[Path]:
+    """Expected rounds of leader election against N and K: checker, closed form, PRISM."""
+    from sim.election_plot import write_rounds_plot
+
+    return write_rounds_plot(out)
+
+
 def rolling(out: Path) -> list[Path]:
     """A 6-module loop rolling by the reactive gait: GIF, position-over-time plot, CSV, JSON."""
     from sim.scenarios.roll import demo_outputs
@@ -98,6 +105,7 @@ def rolling(out: Path) -> list[Path]:
 STEPS: dict[str, Step] = {
     "topologies": topology_counts,
     "checker": checker_examples,
+    "election": election_rounds,
     "kinematics": kinematics_figures,
     "roll": rolling,
 }

@@ -31,7 +31,7 @@ from typing import Any
 from protocol.checker.properties import Property, always, deadlock, eventually, sometimes
 from protocol.checker.reduce import Abstracted
 from protocol.election import Election, ElectionMsg, ElectionState, Rounds, Status
-from protocol.network import Network, Order
+from protocol.network import Network, Order, Startup
 from protocol.system import System, View
 from specs.registry import Built, ModelSpec, SpecError, register
 from specs.toys import ring
@@ -75,8 +75,9 @@ def max_round(view: View) -> int:
 
 
 def _candidate(view: View) -> bool:
+    # A module not started yet will start active: it counts.
     return any(
-        isinstance(s, ElectionState) and s.status is not Status.PASSIVE for s in view.modules
+        not isinstance(s, ElectionState) or s.status is not Status.PASSIVE for s in view.modules
     )
 
 
@@ -197,12 +198,15 @@ def election_system(
     order: Order = Order.FIFO,
     automaton: Election | None = None,
     count_rounds: bool = False,
+    startup: Startup = Startup.TOGETHER,
 ) -> Abstracted:
     """``n`` modules on the rolling ring electing a leader; the abstracted, finite model.
 
     ``automaton`` replaces the protocol (a known-buggy variant, see
     `specs.election_variants`); ``count_rounds`` keeps round counters in the FIFO variant
-    without round numbers (for counting rounds; the protocol ignores them).
+    without round numbers (for counting rounds; the protocol ignores them). With
+    ``Startup.TOGETHER`` the initial distribution has ``ids ** n`` branches; large rings
+    start ``INTERLEAVED`` (each module draws when the scheduler starts it).
     """
     if n < 2:
         raise SpecError(f"an election ring needs at least 2 modules, got {n}")
@@ -214,7 +218,8 @@ def election_system(
         program,
         network=Network(order=order),
         ticks=False,
-        wide=order is Order.UNORDERED,
+        startup=startup,
+        wide=order is Order.UNORDERED or n > 6,
         abstraction=election_abstraction(n + 2, rounds_sent=program.rounds is Rounds.NUMBERS),
     )
 

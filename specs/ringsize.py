@@ -30,7 +30,7 @@ from protocol.checker.properties import Property, always, deadlock, eventually, 
 from protocol.checker.reduce import Abstracted, Abstraction, Scheduled
 from protocol.checker.rewards import reward_bounded
 from protocol.election import Election, ElectionMsg, ElectionState, Rounds, Status
-from protocol.network import Network, Order
+from protocol.network import Network, Order, Startup
 from protocol.ringsize import RingSize, SizeMsg, SizeState
 from protocol.system import System, View
 from specs.registry import Built, ModelSpec, SpecError, register
@@ -78,9 +78,10 @@ def _bounded(n: int) -> Any:
 
 
 def _agree_when_quiet(view: View) -> bool:
-    if _size_messages(view):
-        return True
-    return len({s.est for s in _sizes(view)}) == 1
+    sizes = _sizes(view)
+    if _size_messages(view) or len(sizes) < view.system.n:
+        return True  # messages in flight, or a module still to start: not quiet yet
+    return len({s.est for s in sizes}) == 1
 
 
 def _final_estimate(view: View) -> int:
@@ -106,10 +107,20 @@ def ringsize_properties(n: int) -> list[Property]:
     ]
 
 
-def ringsize_system(n: int, ids: int, *, order: Order = Order.FIFO) -> System:
-    """The ring-size algorithm alone on a ring of ``n``, ids ``1..ids``, untimed."""
+def ringsize_system(
+    n: int, ids: int, *, order: Order = Order.FIFO, startup: Startup = Startup.TOGETHER
+) -> System:
+    """The ring-size algorithm alone on a ring of ``n``, ids ``1..ids``, untimed (large rings:
+    start ``INTERLEAVED``, as the initial distribution has ``ids ** n`` branches otherwise)."""
     _check_sizes(n, ids)
-    return System(ring(n), RingSize(ids=ids), network=Network(order=order), ticks=False, wide=n > 5)
+    return System(
+        ring(n),
+        RingSize(ids=ids),
+        network=Network(order=order),
+        ticks=False,
+        startup=startup,
+        wide=n > 5,
+    )
 
 
 def _check_sizes(n: int, ids: int) -> None:

@@ -3,8 +3,9 @@
 Rules are the model's actions, grouped by what they do: ``deliver`` a message, ``fault``
 (drop or duplicate one), ``clock`` (a tick or a start) and ``environment`` (attach, detach,
 crash, restart, sense, command). Each rule is enabled only when the model offers such an
-action; Hypothesis picks which one and which probabilistic outcome, and shrinks failures to
-short runs. Every `always` property is an invariant checked after every step.
+action, and a ``rest`` rule only in a terminal state, where nothing else is; Hypothesis
+picks which one and which probabilistic outcome, and shrinks failures to short runs. Every
+`always` property is an invariant checked after every step.
 
 At teardown a *fair completion* runs: only non-environment actions, chosen round-robin over
 their fairness classes, for ``completion`` steps. An `eventually` property must have held at
@@ -116,6 +117,15 @@ def model_machine(
         @precondition(lambda self: bool(self._enabled("environment")))
         def environment(self, data: st.DataObject) -> None:
             self._take(data, "environment")
+
+        @rule()
+        @precondition(lambda self: self.key is not None and self._terminal())
+        def rest(self) -> None:
+            """A terminal state (a finished election, a quiet ring) stays put: without this
+            rule Hypothesis finds no rule to run there and rejects the machine."""
+
+        def _terminal(self) -> bool:
+            return not any(self._enabled(group) for group in GROUPS)
 
         @invariant()
         def safety(self) -> None:
