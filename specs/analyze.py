@@ -15,16 +15,21 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from fractions import Fraction
 from typing import Any
 
+from protocol.checker import Bounds
 from protocol.checker.markov import MarkovError
 from protocol.election import Rounds
 from protocol.network import NetworkError, Order
 from specs.registry import SpecError
 
-__all__ = ["INPUT_ERRORS", "register"]
+__all__ = ["INPUT_ERRORS", "MAX_STATES", "register"]
+
+MAX_STATES = 1_000_000
+"""Default state budget: the largest supported instance (N = 6, K = 6) needs 188,222."""
 
 INPUT_ERRORS: tuple[type[Exception], ...] = (SpecError, NetworkError, MarkovError)
 
@@ -41,7 +46,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     e = models.add_parser("election", help="Itai-Rodeh election: expected rounds, P(within L)")
     _common(e, ids_help="ids drawn from 1..K (default N)")
     e.add_argument("--rounds", choices=[r.value for r in Rounds], default=Rounds.NUMBERS.value)
-    e.add_argument("--max-states", type=int, metavar="S", help="give up beyond S states")
     e.set_defaults(handler=_election)
     r = models.add_parser("ringsize", help="Itai-Rodeh ring size: P(final estimate wrong)")
     _common(r, ids_help="ids drawn from 1..R", required=True)
@@ -64,6 +68,13 @@ def _common(
     if links:
         p.add_argument("--links", choices=[o.value for o in Order], default=Order.FIFO.value)
     p.add_argument("--format", choices=("text", "json"), default="text")
+    p.add_argument(
+        "--max-states",
+        type=int,
+        default=MAX_STATES,
+        metavar="S",
+        help=f"give up (exit 2) beyond S states (default {MAX_STATES:,})",
+    )
 
 
 def _number(x: Fraction | float) -> str:
@@ -85,11 +96,27 @@ def _emit(args: argparse.Namespace, data: dict[str, Any], lines: list[str]) -> i
     return 0
 
 
+def _affordable(args: argparse.Namespace, ids: int | None) -> None:
+    """Refuse before exploring when the first draw alone outgrows the state budget.
+
+    Every module draws from ``1..K``, so even up to rotation there are at least ``K^N / N``
+    distinct states; building them would exhaust memory before the budget is checked.
+    """
+    n, k = args.modules, args.modules if ids is None else ids
+    budget = max(args.max_states, 1) * max(n, 1)
+    if n >= 1 and k >= 1 and n * math.log(k) > math.log(budget):
+        raise SpecError(
+            f"{n} modules drawing from 1..{k} give {k}^{n} first draws, more than "
+            f"--max-states {args.max_states:,} allows; choose a smaller ring or id range"
+        )
+
+
 def _election(args: argparse.Namespace) -> int:
     from specs.election_analysis import analyse_election
 
     if args.modules < 2 or (args.ids is not None and args.ids < 1):
         raise SpecError("needs --modules >= 2 and --ids >= 1")
+    _affordable(args, args.ids)
     a = analyse_election(
         args.modules,
         args.ids,
@@ -117,7 +144,8 @@ def _election(args: argparse.Namespace) -> int:
 def _ringsize(args: argparse.Namespace) -> int:
     from specs.ringsize import ringsize_error
 
-    e = ringsize_error(args.modules, args.ids, order=Order(args.links))
+    _affordable(args, args.ids)
+    e = ringsize_error(args.modules, args.ids, order=Order(args.links), max_states=args.max_states)
     data = {
         "modules": e.modules,
         "ids": e.ids,
@@ -136,9 +164,16 @@ def _ringsize(args: argparse.Namespace) -> int:
 def _compose(args: argparse.Namespace) -> int:
     from specs.ringsize import composed_error
 
+    _affordable(args, args.ids)
     if args.quiet < 1 or args.delay < 0:
         raise SpecError("needs --quiet >= 1 and --delay >= 0")
-    lo, hi, states = composed_error(args.modules, args.ids, quiet=args.quiet, deadline=args.delay)
+    lo, hi, states = composed_error(
+        args.modules,
+        args.ids,
+        quiet=args.quiet,
+        deadline=args.delay,
+        bounds=Bounds(max_states=args.max_states),
+    )
     data = {
         "modules": args.modules,
         "ids": args.ids,
@@ -159,7 +194,8 @@ def _compose(args: argparse.Namespace) -> int:
 def _prism(args: argparse.Namespace) -> int:
     from specs.prism_sle import PUBLISHED, analyse_sync, expected_rounds_closed_form
 
-    a = analyse_sync(args.modules, args.ids)
+    _affordable(args, args.ids)
+    a = analyse_sync(args.modules, args.ids, max_states=args.max_states)
     published = PUBLISHED.get((a.modules, a.ids))
     by_hand = expected_rounds_closed_form(a.modules, a.ids)
     data = {

@@ -38,7 +38,7 @@ from math import factorial
 from typing import NamedTuple
 
 from protocol.automaton import Automaton, Event, Outcomes, Receive, Send, Tick, stay, uniform
-from protocol.checker import Symmetry, explore
+from protocol.checker import Bounds, Symmetry, explore
 from protocol.checker.markov import chain_of
 from protocol.checker.model import Action
 from protocol.checker.reduce import Scheduled
@@ -194,7 +194,9 @@ class SyncAnalysis:
     within: list[Fraction]
 
 
-def analyse_sync(n: int, k: int, *, rounds: int = 5, one_scheduler: bool = True) -> SyncAnalysis:
+def analyse_sync(
+    n: int, k: int, *, rounds: int = 5, one_scheduler: bool = True, max_states: int | None = None
+) -> SyncAnalysis:
     """Explore and solve the synchronous election on a ring of ``n`` with ids ``1..k``.
 
     Deliveries within a time slot go to distinct modules and commute, so one scheduler
@@ -204,7 +206,8 @@ def analyse_sync(n: int, k: int, *, rounds: int = 5, one_scheduler: bool = True)
     start = time.perf_counter()
     system = sync_system(n, k)
     model = Scheduled(system) if one_scheduler else system
-    chain = chain_of(explore(model, symmetry=Symmetry(system), edges=False))
+    bounds = Bounds(max_states=max_states)
+    chain = chain_of(explore(model, symmetry=Symmetry(system), edges=False, bounds=bounds))
     target = chain.states_where(_elected)
     paid = rewards_of(chain, _round_started)
     expected = expected_reward_exact(chain, target, paid)

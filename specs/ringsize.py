@@ -143,12 +143,22 @@ class ErrorProbability:
 
 
 def ringsize_error(
-    n: int, ids: int, *, order: Order = Order.FIFO, one_scheduler: bool | None = None
+    n: int,
+    ids: int,
+    *,
+    order: Order = Order.FIFO,
+    one_scheduler: bool | None = None,
+    max_states: int | None = None,
 ) -> ErrorProbability:
     """The exact probability that the ring-size algorithm ends with a wrong estimate."""
     system = ringsize_system(n, ids, order=order)
     one = order is Order.FIFO if one_scheduler is None else one_scheduler
-    exp = explore(Scheduled(system) if one else system, symmetry=Symmetry(system), edges=False)
+    exp = explore(
+        Scheduled(system) if one else system,
+        symmetry=Symmetry(system),
+        edges=False,
+        bounds=Bounds(max_states=max_states),
+    )
     chain = chain_of(exp)
     wrong = chain.states_where(lambda v: not _size_messages(v) and _final_estimate(v) < n)
     # Estimates and hop counts only grow: the graph is acyclic, and P(reach) is one backward
