@@ -53,6 +53,16 @@ def test_hops_est_bounds_and_agreement_at_quiescence_hold(n: int) -> None:
     assert check(system, ringsize_properties(n)).states == plain
 
 
+@pytest.mark.slow
+def test_five_modules_hold_the_invariants_over_every_schedule() -> None:
+    # Six modules hold them too, in 4,897,811 states (about six minutes): not run here.
+    result = check(ringsize_system(5, 2), ringsize_properties(5), symmetry=True)
+    assert result.complete and result.states == 244084
+    assert {d.name for d in result.discoveries.values() if d.status == "holds"} == INVARIANTS
+    wrong = result.discoveries["a wrong final estimate"]
+    assert wrong.status == "witnessed" and wrong.trace is not None and len(wrong.trace) == 10
+
+
 @pytest.mark.parametrize(("n", "ids"), sorted(ERRORS))
 def test_the_probability_of_a_wrong_final_estimate_is_exact(n: int, ids: int) -> None:
     error = ringsize_error(n, ids)
@@ -83,6 +93,11 @@ def test_on_non_fifo_links_three_modules_still_err_a_quarter_of_the_time() -> No
 @pytest.mark.slow
 def test_six_modules_with_two_ids_err_with_probability_12763_over_65536() -> None:
     assert ringsize_error(6, 2).high == Fraction(12763, 65536)
+
+
+@pytest.mark.slow
+def test_five_modules_with_three_ids_err_with_probability_18131_over_531441() -> None:
+    assert ringsize_error(5, 3).high == Fraction(18131, 531441)
 
 
 @pytest.mark.parametrize(
