@@ -2,7 +2,8 @@
 
 - ``analyze election --modules N [--ids K]``: expected rounds (fraction and decimal) and
   P(elected within L rounds) for L = 1..5, with the state counts;
-- ``analyze ringsize --modules N --ids R``: the probability that the final estimate is wrong;
+- ``analyze ringsize --modules N --ids R``: the probability that the final estimate is wrong
+  (``--sample RUNS``: estimated from seeded random runs, for rings too big to explore);
 - ``analyze compose --modules N --ids R --quiet Q --delay D``: ring size with the quiet
   period, then election on the learned size: the probability it does not end well;
 - ``analyze prism-sle --modules N --ids K``: the PRISM synchronous leader election case study
@@ -49,6 +50,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     e.set_defaults(handler=_election)
     r = models.add_parser("ringsize", help="Itai-Rodeh ring size: P(final estimate wrong)")
     _common(r, ids_help="ids drawn from 1..R", required=True)
+    r.add_argument(
+        "--sample",
+        type=int,
+        metavar="RUNS",
+        help="estimate from RUNS seeded random runs (95%% interval) instead of exploring",
+    )
+    r.add_argument("--seed", type=int, default=0, help="seed of --sample (default 0)")
     r.set_defaults(handler=_ringsize)
     c = models.add_parser("compose", help="ring size (quiet period) then election")
     _common(c, ids_help="ring-size ids drawn from 1..R", required=True, links=False)
@@ -144,6 +152,8 @@ def _election(args: argparse.Namespace) -> int:
 def _ringsize(args: argparse.Namespace) -> int:
     from specs.ringsize import ringsize_error
 
+    if args.sample is not None:
+        return _ringsize_sample(args)
     _affordable(args, args.ids)
     e = ringsize_error(args.modules, args.ids, order=Order(args.links), max_states=args.max_states)
     data = {
@@ -157,6 +167,36 @@ def _ringsize(args: argparse.Namespace) -> int:
         f"Itai-Rodeh ring size, ring of {e.modules}, ids 1..{e.ids}, {args.links} links",
         f"states {e.states:,}",
         f"P(final estimate wrong): {_pair(e.low, e.high)}",
+    ]
+    return _emit(args, data, lines)
+
+
+def _ringsize_sample(args: argparse.Namespace) -> int:
+    from specs.ringsize_sampling import sample_error
+
+    if Order(args.links) is not Order.FIFO:
+        raise SpecError(
+            "--sample needs fifo links: only there does every scheduler give the same error"
+        )
+    e = sample_error(args.modules, args.ids, runs=args.sample, seed=args.seed)
+    lo, hi = e.interval
+    data = {
+        "modules": e.modules,
+        "ids": e.ids,
+        "links": args.links,
+        "runs": e.runs,
+        "seed": e.seed,
+        "wrong": e.wrong,
+        "error": {"estimate": e.estimate, "low95": lo, "high95": hi},
+        "mean_steps": e.mean_steps,
+        "seconds": e.seconds,
+    }
+    lines = [
+        f"Itai-Rodeh ring size, ring of {e.modules}, ids 1..{e.ids}, fifo links, "
+        f"{e.runs:,} random runs (seed {e.seed}), {e.mean_steps:.0f} steps each on average, "
+        f"{e.seconds:.1f} s",
+        f"wrong final estimate in {e.wrong:,} runs: P = {e.estimate:.4f}, "
+        f"95% interval [{lo:.4f}, {hi:.4f}] (Wilson)",
     ]
     return _emit(args, data, lines)
 

@@ -38,6 +38,19 @@ def test_ringsize_prints_the_exact_error(capsys: pytest.CaptureFixture[str]) -> 
     assert code == 0 and "P(final estimate wrong): 35/243" in out
 
 
+def test_ringsize_sample_reports_an_interval_around_the_estimate(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    argv = ["ringsize", "-n", "4", "--ids", "2", "--sample", "400", "--seed", "1"]
+    code, out, _ = run([*argv, "--format", "json"], capsys)
+    data = json.loads(out)
+    assert code == 0 and data["runs"] == 400 and data["seed"] == 1
+    error = data["error"]
+    assert error["low95"] < error["estimate"] == data["wrong"] / 400 < error["high95"]
+    code, out, _ = run(argv, capsys)
+    assert code == 0 and "400 random runs (seed 1)" in out and "95% interval" in out
+
+
 def test_prism_sle_matches_the_published_value(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run(["prism-sle", "-n", "5", "--ids", "3", "--format", "json"], capsys)
     data = json.loads(out)
@@ -60,6 +73,9 @@ def test_compose_reports_the_composed_error(capsys: pytest.CaptureFixture[str]) 
         (["election", "--modules", "1000000000"], "more than --max-states"),
         (["election", "-n", "6", "--max-states", "20000"], "stopped early"),
         (["compose", "-n", "3", "--ids", "2", "--quiet", "0", "--delay", "0"], "--quiet >= 1"),
+        (["ringsize", "-n", "4", "--ids", "2", "--sample", "0"], "at least 1 run"),
+        (["ringsize", "-n", "4", "--ids", "2", "--sample", "5", "--links", "unordered"], "fifo"),
+        (["ringsize", "-n", "1", "--ids", "2", "--sample", "5"], "at least 2 modules"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_code_two(
