@@ -88,6 +88,13 @@ def kinematics_figures(out: Path) -> list[Path]:
     return write_all(out)
 
 
+def loop_detection(out: Path) -> list[Path]:
+    """NOTALOOP: the paper's counterexamples as charts, its verdicts on 45 configurations."""
+    from sim.loop_figures import write_loop_outputs
+
+    return write_loop_outputs(out)
+
+
 def election_rounds(out: Path) -> list[Path]:
     """Expected rounds of leader election against N and K: checker, closed form, PRISM."""
     from sim.election_plot import write_rounds_plot
@@ -105,6 +112,7 @@ def rolling(out: Path) -> list[Path]:
 STEPS: dict[str, Step] = {
     "topologies": topology_counts,
     "checker": checker_examples,
+    "loop": loop_detection,
     "election": election_rounds,
     "kinematics": kinematics_figures,
     "roll": rolling,
