@@ -6,7 +6,9 @@
 - Baseline in the same run, N = 5 with ids 1..5: the same numbers from the full model (every
   scheduler; the core's floating-point policy iteration) against the one-scheduler exact
   chain. The ratio is what the commutation argument buys.
-- Ring size N = 6, R = 2 (exact error) and the PRISM synchronous election N = 5, K = 4.
+- Ring size N = 6, R = 2: exact error, and the same by 2,000 seeded runs (ratio of times);
+  sampling on the paper's largest loop, N = 10, R = 4 (runs/s).
+- The PRISM synchronous election N = 5, K = 4.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import time
 from specs.election_analysis import analyse_election, rounds_closed_form
 from specs.prism_sle import PUBLISHED, analyse_sync
 from specs.ringsize import ringsize_error
+from specs.ringsize_sampling import sample_error
 
 
 def _largest() -> None:
@@ -48,6 +51,24 @@ def _baseline() -> None:
     print(f"ratio every-scheduler / one-scheduler time: {full_s / one_s:.1f}x")
 
 
+def _sampling(*, exact_seconds: float, exact: float) -> None:
+    # The same N = 6, R = 2 by seeded runs, then the paper's largest loop (N = 10, R = 4).
+    six = sample_error(6, 2, runs=2000)
+    lo, hi = six.interval
+    print(
+        f"ring size N=6 R=2 sampled: {six.runs} runs in {six.seconds:.1f} s "
+        f"({six.runs / six.seconds:.0f} runs/s, {six.runs * six.mean_steps / six.seconds:,.0f} "
+        f"steps/s), P = {six.estimate:.4f} in [{lo:.4f}, {hi:.4f}] (exact {exact:.4f} inside: "
+        f"{lo <= exact <= hi})"
+    )
+    print(f"ratio exact / 2000 sampled runs time: {exact_seconds / six.seconds:.2f}x")
+    ten = sample_error(10, 4, runs=500)
+    print(
+        f"ring size N=10 R=4 sampled: {ten.runs} runs in {ten.seconds:.1f} s "
+        f"({ten.runs / ten.seconds:.1f} runs/s, {ten.mean_steps:.0f} steps a run)"
+    )
+
+
 def main() -> None:
     _largest()
     _baseline()
@@ -57,6 +78,7 @@ def main() -> None:
         f"ring size N=6 R=2: P(wrong) = {error.high} = {float(error.high):.6f}, "
         f"{error.states:,} states, {time.perf_counter() - start:.1f} s"
     )
+    _sampling(exact_seconds=time.perf_counter() - start, exact=float(error.high))
     start = time.perf_counter()
     sync = analyse_sync(5, 4)
     print(
