@@ -2,7 +2,8 @@
 
 Progress goes to stderr, a summary table (or ``--format json``) to stdout. The shortest trace
 of each violated property is printed as numbered text, and ``--trace out.svg`` writes the
-first one as a message sequence chart. Exit code 1 when a property is violated, 2 on bad input.
+first one as a message sequence chart. Exit code 1 when a property is violated, 2 on bad input,
+3 when a limit (``--max-states``, ``--max-seconds``) stopped the search with properties undecided.
 """
 
 from __future__ import annotations
@@ -43,7 +44,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _common(p: argparse.ArgumentParser, spec: ModelSpec) -> None:
-    p.add_argument("--modules", "-n", type=int, default=spec.default_modules, metavar="N")
+    p.add_argument(
+        "--modules",
+        "-n",
+        type=int,
+        metavar="N",
+        help=f"ring or chain size (default {spec.default_modules}; with --topology, its size)",
+    )
     p.add_argument("--topology", metavar="TEXT", help='a topology such as "0.B-1.F 1.B-2.F"')
     p.add_argument("--delay", type=int, metavar="D", help="discrete time with delivery deadline D")
     p.add_argument(
@@ -82,9 +89,22 @@ def topology_from(args: argparse.Namespace, default: Topology) -> Topology:
     return default
 
 
+INCOMPLETE = 3
+"""Exit code when a limit stopped the search before every property was decided."""
+
+
 def _check(args: argparse.Namespace) -> int:
+    args.modules_given = args.modules
+    if args.modules is None:
+        args.modules = args.spec.default_modules
     if args.modules < 1:
         raise SpecError(f"--modules must be at least 1, got {args.modules}")
+    if args.max_states is not None and args.max_states < 1:
+        raise SpecError(f"--max-states must be at least 1, got {args.max_states}")
+    if args.max_seconds is not None and not args.max_seconds > 0:
+        raise SpecError(f"--max-seconds must be positive, got {args.max_seconds}")
+    if args.trace is not None and not args.trace.parent.is_dir():
+        raise SpecError(f"--trace {args.trace}: no folder {args.trace.parent}")
     network_from(args)  # validate --network and --delay even for models that fix their own
     built: Built = args.spec.build(args)
     bar = tqdm(delay=1.0, file=sys.stderr, unit="states", disable=None, leave=False)
@@ -121,9 +141,22 @@ def _check(args: argparse.Namespace) -> int:
                 )
     first = next((d for d in violated if d.trace is not None), None)
     if args.trace is not None and first is not None and first.trace is not None:
-        write_msc(built.system, first.trace, args.trace, title=f"{args.spec.name}: {first.name}")
+        try:
+            write_msc(
+                built.system, first.trace, args.trace, title=f"{args.spec.name}: {first.name}"
+            )
+        except OSError as err:
+            raise SpecError(f"--trace {args.trace}: {err.strerror or err}") from None
         print(f"\nchart written to {args.trace}", file=sys.stderr)
-    return 1 if violated else 0
+    if violated:
+        return 1
+    if not result.complete:
+        print(
+            f"incomplete ({result.stopped}): some properties are undecided, exit {INCOMPLETE}",
+            file=sys.stderr,
+        )
+        return INCOMPLETE
+    return 0
 
 
 def _table(args: argparse.Namespace, built: Built, r: Result) -> str:

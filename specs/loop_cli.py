@@ -21,6 +21,7 @@ from protocol.checker.properties import Property
 from protocol.checker.timing import terminal_values
 from protocol.commands.topologies import CHECKERS, Verdict
 from protocol.groundtruth import rolling_loops
+from protocol.network import Network
 from protocol.system import System
 from protocol.topology import Topology
 from specs.commands import network_from, topology_from
@@ -69,6 +70,7 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--ac", type=int, metavar="P", help="learn connection types from AC probes every P ticks"
     )
+    p.add_argument("--window", "-W", type=int, metavar="W", help="AC's window (default P + D)")
     p.add_argument("--capacity", type=int, metavar="K", help="channel capacity bound")
 
 
@@ -79,7 +81,25 @@ def _ac_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--oriented", action="store_true", help="probes name their port (the fix)")
 
 
+def _topology(args: argparse.Namespace) -> Topology:
+    """``--topology`` (its size must agree with an explicit ``--modules``), else a chain."""
+    text = getattr(args, "topology", None)
+    if text is not None and not text.strip():
+        raise SpecError("--topology is empty")
+    topology = topology_from(args, chain(args.modules))
+    stated = getattr(args, "modules_given", None)
+    if text and stated is not None and stated != topology.modules:
+        raise SpecError(
+            f"--modules {stated} but --topology has {topology.modules} modules "
+            f"(prefix it with n={stated} to add unlinked ones)"
+        )
+    return topology
+
+
 def _delay(args: argparse.Namespace) -> int:
+    given = Network.parse(args.network).deadline if args.network != "fifo" else None
+    if given is not None and args.delay is not None and given != args.delay:
+        raise SpecError(f"--delay {args.delay} and --network deadline={given} disagree")
     net = network_from(args)
     delay = 1 if net.deadline is None else net.deadline
     if net.lossy or net.duplicating:
@@ -103,7 +123,15 @@ def _properties(topology: Topology, *, changes: int, oriented: bool) -> list[Pro
     props = loop_properties(cycles=not oriented)
     if changes:
         props[0] = _settled(props[0])
-    loops = rolling_loops(topology) or (changes and loop_environment(topology, 1).attach)
+    # "A module declares a loop" is a non-vacuity witness: keep it only where the reading
+    # should declare one -- a rolling loop (oriented) or any FRONT/BACK cycle (the paper's),
+    # present at the start or made by a closing.
+    closed = [topology.with_link(link) for link in loop_environment(topology, 1).attach]
+    reachable = [topology, *closed] if changes else [topology]
+    if oriented:
+        loops = any(rolling_loops(t) for t in reachable)
+    else:
+        loops = any(any(truth_of(t).on_cycle) for t in reachable)
     return [p for p in props if loops or p.kind.value != "sometimes"]
 
 
@@ -119,10 +147,16 @@ def _settled(prop: Property) -> Property:
 
 def build_loop(args: argparse.Namespace) -> Built:
     """The ``loop`` model of ``rolltrack check``."""
-    topology = topology_from(args, chain(args.modules))
+    topology = _topology(args)
     n, delay = topology.modules, _delay(args)
     if args.changes < 0:
         raise SpecError(f"--changes must be >= 0, got {args.changes}")
+    if args.ac is not None and args.ac < 1:
+        raise SpecError(f"--ac needs a probe period of at least 1, got {args.ac}")
+    if args.ac and args.anywhere:
+        raise SpecError("--anywhere is for oracle types; with --ac loops open where they closed")
+    if getattr(args, "window", None) is not None and not args.ac:
+        raise SpecError("--window is AC's: give --ac P too")
     params = loop_params(args, n, delay)
     reading = Reading(args.protocol)
     bug = Bug(args.variant) if getattr(args, "variant", None) else None
@@ -135,7 +169,10 @@ def build_loop(args: argparse.Namespace) -> Built:
     oriented = reading is Reading.FIXED
     system = _loop_system(args, topology, h, params, oriented=oriented)
     props = _properties(topology, changes=args.changes, oriented=oriented)
-    where = "AC probes" if args.ac else "oracle types"
+    where = "oracle types"
+    if args.ac:
+        window = getattr(args, "window", None)
+        where = f"AC probes P={args.ac} W={args.ac + delay if window is None else window}"
     what = f"NOTALOOP hormone, {bug.value if bug else reading.value} reading, {where}"
     return Built(system, props, f"{what}, {topology}, {params}, {args.changes} changes")
 
@@ -145,7 +182,10 @@ def _loop_system(
 ) -> System:
     if args.ac:
         ac = adaptive_communication(
-            Reading.FIXED if oriented else Reading.PAPER, period=args.ac, delay=params.delay
+            Reading.FIXED if oriented else Reading.PAPER,
+            period=args.ac,
+            delay=params.delay,
+            window=getattr(args, "window", None),
         )
         return stack_system(
             topology, ac, h, delay=params.delay, changes=args.changes, capacity=args.capacity
@@ -163,7 +203,7 @@ def _loop_system(
 
 def build_ac(args: argparse.Namespace) -> Built:
     """The ``ac`` model of ``rolltrack check``."""
-    topology = topology_from(args, chain(args.modules))
+    topology = _topology(args)
     delay = _delay(args)
     if args.period < 1 or (args.window is not None and args.window < 0):
         raise SpecError("AC needs --period >= 1 and --window >= 0")
@@ -184,6 +224,11 @@ def _namespace(
 ) -> argparse.Namespace:
     """The arguments of ``rolltrack check`` for ``topology``, from ``--param`` and ``--delay``."""
     values = {"variant": None, **defaults, **_typed(getattr(args, "params", None) or {}, defaults)}
+    if values.get("changes"):
+        raise SpecError(
+            "topologies --check gives each configuration's verdict as it stands; "
+            "check topology changes with rolltrack check loop|ac --topology TEXT --changes K"
+        )
     values.update(topology=str(topology), modules=topology.modules, network="fifo")
     values["delay"] = getattr(args, "delay", None)
     return argparse.Namespace(**values)
@@ -198,6 +243,7 @@ _LOOP_DEFAULTS: dict[str, Any] = {
     "changes": 0,
     "anywhere": False,
     "ac": None,
+    "window": None,
     "capacity": None,
 }
 
@@ -219,6 +265,8 @@ def _convert(key: str, raw: Any, default: Any) -> Any:
     if not isinstance(raw, str) or isinstance(default, str) or key == "variant":
         return raw
     if isinstance(default, bool):
+        if raw.lower() not in ("1", "true", "yes", "0", "false", "no"):
+            raise SpecError(f"--param {key} needs true or false, got {raw!r}")
         return raw.lower() in ("1", "true", "yes")
     try:
         return int(raw)

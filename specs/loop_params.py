@@ -9,7 +9,8 @@ the checker in ``tests/specs/test_loop_bounds.py``), for the fixed reading with 
 configurations of at most ``n`` modules:
 
 - `min_period`: hormones circulating a just-closed loop all die iff at most ``k`` are in
-  flight on a chain, i.e. ``k * G > (n - 1) * D`` (plus AC's lag ``P + D`` in a stack);
+  flight on a chain, i.e. ``k * G > (n - 1) * D`` (plus AC's lag ``P + D`` in a stack: a
+  sufficient choice; at ``P = 1`` the checker finds ``G > n * D`` enough, one less);
 - `min_timeout`: no false loop from power-up iff ``T >= G + (n - 2) * D + 1`` (n >= 3);
 - `settling_bound`: after the last topology change a module off every loop may still hold
   ``isInLoop = true`` for at most ``2G + (n - 2) * D`` ticks;

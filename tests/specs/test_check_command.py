@@ -53,7 +53,7 @@ def test_a_bounded_run_says_it_is_incomplete_and_decides_nothing_it_cannot(
         capsys, "check", "coins", "--modules", "3", "--max-states", "4", "--format", "json"
     )
     data = json.loads(out)
-    assert code == 0 and not data["complete"] and data["stopped"] == "max_states"
+    assert code == 3 and not data["complete"] and data["stopped"] == "max_states"
     assert data["properties"]["eventually all agree"]["status"] == "unknown"
 
 

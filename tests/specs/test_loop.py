@@ -195,6 +195,19 @@ def test_check_loop_with_ac_probes_and_explicit_parameters(
         ("topologies", "-n", "3", "--ports", "F,B", "--check", "loop", "--param", "timeout"),
         ("topologies", "-n", "3", "--ports", "F,B", "--check", "loop", "--param", "x=1"),
         ("topologies", "-n", "3", "--ports", "F,B", "--check", "loop", "--param", "timeout=a"),
+        ("topologies", "-n", "3", "--ports", "F,B", "--check", "loop", "--param", "changes=1"),
+        ("topologies", "-n", "2", "--check", "ac", "--param", "changes=1"),
+        ("topologies", "-n", "2", "--check", "loop", "--param", "anywhere=maybe"),
+        ("check", "loop", "--modules", "3", "--topology", "0.B-1.F"),
+        ("check", "loop", "--topology", ""),
+        ("check", "loop", "--ac", "0"),
+        ("check", "loop", "--ac", "1", "--anywhere"),
+        ("check", "loop", "--window", "2"),
+        ("check", "loop", "--delay", "2", "--network", "deadline=1"),
+        ("check", "loop", "--max-states", "0"),
+        ("check", "loop", "--max-seconds", "-1"),
+        ("check", "loop", "--trace", "/no/such/folder/x.svg"),
+        ("check", "ac", "--trace", "/no/such/folder/x.svg"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(
@@ -202,6 +215,45 @@ def test_bad_input_is_one_line_and_exit_2(
 ) -> None:
     code, _, err = run(capsys, *argv)
     assert code == 2 and err.startswith("rolltrack: error:") and len(err.splitlines()) == 1
+
+
+def test_a_chain_that_can_only_close_mis_oriented_need_not_declare_a_loop(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # Closing joins BACK to BACK: no rolling loop can form, so the fixed reading declaring
+    # none is right, not vacuous; a chain that closes into a rolling loop keeps the witness.
+    code, out, _ = run(
+        capsys, "check", "loop", "--topology", "0.F-1.F 1.B-2.F 2.B-3.F", "--protocol", "fixed"
+    )
+    assert code == 0 and "declares a loop" not in out
+    code, out, _ = run(capsys, "check", "loop", "-n", "3", "--protocol", "fixed")
+    assert code == 0 and "a module declares a loop" in out
+
+
+def test_a_run_stopped_by_a_limit_exits_3_not_0(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(capsys, "check", "loop", "-n", "3", "--max-states", "100")
+    assert code == 3 and "INCOMPLETE" in out and "undecided" in err
+
+
+def test_check_loop_with_ac_takes_an_explicit_window(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(
+        capsys,
+        "check",
+        "loop",
+        "-n",
+        "2",
+        "--protocol",
+        "fixed",
+        "--ac",
+        "1",
+        "--changes",
+        "0",
+        "--window",
+        "1",
+    )
+    assert code == 0 and "AC probes P=1 W=1" in out and "states 355 " in out
+    code, out, _ = run(capsys, "check", "loop", "-n", "2", "--protocol", "fixed", "--ac", "1")
+    assert "AC probes P=1 W=2" in out  # the default window is P + D
 
 
 def test_check_ac_holds_with_a_window_of_p_plus_d_and_fails_below(

@@ -130,7 +130,7 @@ def test_two_hormones_in_flight_when_a_chain_closes_circulate_for_ever() -> None
         assert all(m.kind.value == "FT&BK" and not m.is_in_loop for v in loop for m in v.modules)
 
 
-def test_the_shortest_such_lasso_is_eight_steps_on_a_two_module_ring() -> None:
+def test_the_shortest_lasso_reported_is_eight_steps_on_a_two_module_ring() -> None:
     result = run(chain(2), PAPER, LoopParams(2, 2, 1, 1), changes=1)
     assert (result.states, status(result, LOOP_TRUTH)) == (237, ("violated", 8))
 

@@ -75,6 +75,16 @@ def test_the_committed_verdict_table_is_what_the_sweep_gives_on_four_modules() -
 
 
 @pytest.mark.parametrize("oriented", [False, True])
+@pytest.mark.parametrize(("period", "delay"), [(1, 1), (2, 1), (1, 2)])
+def test_ac_settles_within_w_plus_one_on_every_two_module_configuration(
+    period: int, delay: int, oriented: bool
+) -> None:
+    # Ports and connection types both, after a link removal; W = P + D (the default).
+    two = ac_sweep(2, period=period, delay=delay, oriented=oriented)
+    assert (two.configurations, two.settled, two.worst) == (21, 21, period + delay + 1)
+
+
+@pytest.mark.parametrize("oriented", [False, True])
 def test_ac_settles_on_every_two_module_configuration_and_on_three(
     oriented: bool,
 ) -> None:
