@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/demo
 JOBS   ?= auto
 
-.PHONY: demo test lint bench clean install
+.PHONY: demo test test-long lint bench clean install
 
 install: $(STAMP)
 
@@ -20,7 +20,10 @@ demo: $(STAMP)
 	$(VENV)/bin/rolltrack demo --out $(OUT)
 
 test: $(STAMP)
-	$(PY) -m pytest -q -n $(JOBS)
+	$(PY) -m pytest -q -n $(JOBS) -m "not long"
+
+test-long: $(STAMP)
+	$(PY) -m pytest -q -n $(JOBS) -m long
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -10,7 +10,7 @@ branching ``ids ** N`` ways at once.
 
 Why one random schedule per run is enough: on FIFO links every scheduler gives the same
 error, whether the modules start together or interleaved (exhaustive for N = 3 and 4 with
-two ids in `tests/specs/test_ringsize_sampling.py`, and once for N = 5). The interval is
+two ids in `tests/specs/test_ringsize_sampling.py`, N = 5 by ``make test-long``). The interval is
 Wilson's score interval, which stays inside [0, 1] and is honest for counts near 0, where the
 interesting errors are.
 """

@@ -55,12 +55,21 @@ def test_hops_est_bounds_and_agreement_at_quiescence_hold(n: int) -> None:
 
 @pytest.mark.slow
 def test_five_modules_hold_the_invariants_over_every_schedule() -> None:
-    # Six modules hold them too, in 4,897,811 states (about six minutes): not run here.
-    result = check(ringsize_system(5, 2), ringsize_properties(5), symmetry=True)
-    assert result.complete and result.states == 244084
+    _invariants_hold_with_pinned_count(5, states=244084, witness=10)
+
+
+@pytest.mark.long
+def test_six_modules_hold_the_invariants_over_every_schedule() -> None:
+    _invariants_hold_with_pinned_count(6, states=4897811, witness=12)  # about six minutes
+
+
+def _invariants_hold_with_pinned_count(n: int, *, states: int, witness: int) -> None:
+    result = check(ringsize_system(n, 2), ringsize_properties(n), symmetry=True)
+    assert result.complete and result.states == states
     assert {d.name for d in result.discoveries.values() if d.status == "holds"} == INVARIANTS
     wrong = result.discoveries["a wrong final estimate"]
-    assert wrong.status == "witnessed" and wrong.trace is not None and len(wrong.trace) == 10
+    assert wrong.status == "witnessed" and wrong.trace is not None
+    assert len(wrong.trace) == witness
 
 
 @pytest.mark.parametrize(("n", "ids"), sorted(ERRORS))

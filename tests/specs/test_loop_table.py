@@ -59,10 +59,69 @@ def test_the_committed_timeout_table_is_what_the_checker_finds(n: int, delay: in
     )
 
 
+CHEAP = {(n, d) for n in (2, 3, 4, 5) for d in (1, 2)}
+
+
+@pytest.mark.long
+@pytest.mark.parametrize(
+    ("n", "delay"), sorted({(n, d) for n in range(2, 9) for d in (1, 2, 3)} - CHEAP)
+)
+def test_every_other_committed_timeout_cell_is_what_the_checker_finds(n: int, delay: int) -> None:
+    # make test-long: from seconds (n = 2, D = 3) to about five minutes (n = 8, D = 3) a cell.
+    row = smallest_timeout(n, delay)
+    assert committed_rows()[(n, delay)] == (
+        row.period,
+        row.found,
+        row.formula,
+        row.configurations,
+        row.states,
+    )
+
+
 @pytest.mark.parametrize("period", [1, 2, 3, 6])
 def test_the_timeout_formula_holds_for_other_periods(period: int) -> None:
     row = smallest_timeout(4, 1, period=period)
     assert row.found == row.formula == period + 2 * 1 + 1
+
+
+KINDS_N6 = {
+    "mis-oriented chain, 0 BK ends": 10,
+    "mis-oriented chain, 1 BK end": 15,
+    "mis-oriented chain, 2 BK ends": 10,
+    "mis-oriented cycle": 8,
+    "oriented chain": 1,
+    "rolling loop": 1,
+}
+RIGHT_N6 = {
+    "paper": {"rolling loop": 1},
+    "paper + fresh numbers": {
+        "mis-oriented chain, 1 BK end": 15,
+        "mis-oriented chain, 2 BK ends": 10,
+        "oriented chain": 1,
+        "rolling loop": 1,
+    },
+    "paper + fresh numbers + oriented types": KINDS_N6,
+    "fixed": KINDS_N6,
+}
+
+
+def _verdicts_are_committed(delay: int) -> None:
+    found = verdicts(6, delay)
+    assert dict(found["configurations"]) == KINDS_N6
+    for reading, right in RIGHT_N6.items():
+        assert {k: v for k, v in found[reading].items() if v} == right, reading
+        label = "fixed (all four fixes)" if reading == "fixed" else reading
+        assert f"| {label} | {sum(right.values())} of 45" in _section(), reading
+
+
+@pytest.mark.slow
+def test_the_verdicts_on_all_45_six_module_configurations_with_delay_one() -> None:
+    _verdicts_are_committed(1)  # what make demo draws
+
+
+@pytest.mark.long
+def test_the_committed_verdict_table_is_what_the_sweep_gives_on_six_modules_delay_two() -> None:
+    _verdicts_are_committed(2)  # make test-long: about three minutes
 
 
 def test_the_committed_verdict_table_is_what_the_sweep_gives_on_four_modules() -> None:

@@ -39,10 +39,12 @@ def _wrong_and_quiet(n: int) -> Callable[[View], bool]:
     return holds
 
 
-@pytest.mark.parametrize("n", [3, 4])
+@pytest.mark.parametrize(
+    "n",
+    [3, 4, pytest.param(5, marks=pytest.mark.long)],  # 5: 244,451 states, two minutes
+)
 def test_interleaved_start_up_errs_exactly_as_often_under_every_scheduler(n: int) -> None:
     # Modules woken one at a time (or by a first message), min and max over all schedulers.
-    # N = 5 gives 293/2048 both ways too, in 244,451 states and two minutes: not run here.
     system = ringsize_system(n, 2, startup=Startup.INTERLEAVED)
     chain = chain_of(explore(system, symmetry=Symmetry(system)))
     wrong = chain.states_where(_wrong_and_quiet(n))
