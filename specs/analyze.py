@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from fractions import Fraction
 from typing import Any
@@ -25,14 +24,19 @@ from protocol.checker import Bounds
 from protocol.checker.markov import MarkovError
 from protocol.election import Rounds
 from protocol.network import NetworkError, Order
-from specs.registry import SpecError
+from specs.registry import MAX_STATES, SpecError, require_affordable
 
 __all__ = ["INPUT_ERRORS", "MAX_STATES", "register"]
 
-MAX_STATES = 1_000_000
-"""Default state budget: the largest supported instance (N = 6, K = 6) needs 188,222."""
-
 INPUT_ERRORS: tuple[type[Exception], ...] = (SpecError, NetworkError, MarkovError)
+
+MAX_EXACT_IDS = 16
+"""Beyond this id range the exact solver's fractions grow too large to finish in minutes."""
+
+_NEVER = (
+    "with ids 1..1 every module draws the same id every round: no leader is ever elected "
+    "(P = 0, expected rounds infinite)"
+)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -105,17 +109,16 @@ def _emit(args: argparse.Namespace, data: dict[str, Any], lines: list[str]) -> i
 
 
 def _affordable(args: argparse.Namespace, ids: int | None) -> None:
-    """Refuse before exploring when the first draw alone outgrows the state budget.
+    require_affordable(args.modules, args.modules if ids is None else ids, args.max_states)
 
-    Every module draws from ``1..K``, so even up to rotation there are at least ``K^N / N``
-    distinct states; building them would exhaust memory before the budget is checked.
-    """
-    n, k = args.modules, args.modules if ids is None else ids
-    budget = max(args.max_states, 1) * max(n, 1)
-    if n >= 1 and k >= 1 and n * math.log(k) > math.log(budget):
+
+def _exact_ids(ids: int | None) -> None:
+    if ids == 1:
+        raise SpecError(_NEVER)
+    if ids is not None and ids > MAX_EXACT_IDS:
         raise SpecError(
-            f"{n} modules drawing from 1..{k} give {k}^{n} first draws, more than "
-            f"--max-states {args.max_states:,} allows; choose a smaller ring or id range"
+            f"--ids {ids}: the exact analysis takes up to {MAX_EXACT_IDS} ids (its fractions grow "
+            "too large beyond); the closed forms in docs/findings.md cover any range"
         )
 
 
@@ -124,6 +127,12 @@ def _election(args: argparse.Namespace) -> int:
 
     if args.modules < 2 or (args.ids is not None and args.ids < 1):
         raise SpecError("needs --modules >= 2 and --ids >= 1")
+    _exact_ids(args.ids)
+    if Order(args.links) is Order.UNORDERED and Rounds(args.rounds) is Rounds.NONE:
+        raise SpecError(
+            "without round numbers on unordered links rounds drift apart without bound (the "
+            "known-buggy variant): rolltrack check election --variant no-rounds-non-fifo"
+        )
     _affordable(args, args.ids)
     a = analyse_election(
         args.modules,
@@ -234,6 +243,9 @@ def _compose(args: argparse.Namespace) -> int:
 def _prism(args: argparse.Namespace) -> int:
     from specs.prism_sle import PUBLISHED, analyse_sync, expected_rounds_closed_form
 
+    if args.modules < 2 or args.ids < 1:
+        raise SpecError("needs --modules >= 2 and --ids >= 1")
+    _exact_ids(args.ids)
     _affordable(args, args.ids)
     a = analyse_sync(args.modules, args.ids, max_states=args.max_states)
     published = PUBLISHED.get((a.modules, a.ids))

@@ -28,12 +28,19 @@ import argparse
 from collections.abc import Callable
 from typing import Any
 
-from protocol.checker.properties import Property, always, deadlock, eventually, sometimes
+from protocol.checker.properties import (
+    Kind,
+    Property,
+    always,
+    deadlock,
+    eventually,
+    sometimes,
+)
 from protocol.checker.reduce import Abstracted
 from protocol.election import Election, ElectionMsg, ElectionState, Rounds, Status
 from protocol.network import Network, Order, Startup
 from protocol.system import System, View
-from specs.registry import Built, ModelSpec, SpecError, register
+from specs.registry import Built, ModelSpec, SpecError, register, require_affordable
 from specs.toys import ring
 
 __all__ = [
@@ -219,7 +226,7 @@ def election_system(
         network=Network(order=order),
         ticks=False,
         startup=startup,
-        wide=order is Order.UNORDERED or n > 6,
+        wide=order is Order.UNORDERED or n > 6 or (ids or n) > 16,
         abstraction=election_abstraction(n + 2, rounds_sent=program.rounds is Rounds.NUMBERS),
     )
 
@@ -247,18 +254,27 @@ def _build(args: argparse.Namespace) -> Built:
     net = network_from(args, Network())
     if net.lossy or net.duplicating or net.timed or net.capacity is not None:
         raise SpecError("the election model takes --network fifo or unordered only")
+    if getattr(args, "topology", None):
+        raise SpecError("the election runs on a ring of --modules N; it takes no --topology")
+    require_affordable(args.modules, args.ids or args.modules, args.max_states)
     rounds = Rounds(args.rounds)
     automaton = None
     if args.variant is not None:
+        if rounds is not Rounds.NUMBERS or args.network != "fifo":
+            raise SpecError(f"--variant {args.variant} fixes its own --rounds and --network")
         automaton, rounds, forced = VARIANTS[args.variant](args.modules, args.ids)
         net = Network(order=forced) if forced is not None else net
     system = election_system(
         args.modules, ids=args.ids, rounds=rounds, order=net.order, automaton=automaton
     )
     what = args.variant or f"rounds {rounds.value}"
+    # The adversarial `eventually` fails on every correct election (draws can clash for
+    # ever): the command leaves it out so that its exit code tells correct from buggy; the
+    # probability-1 claim is `rolltrack analyze election`'s.
+    props = [p for p in election_properties() if p.kind is not Kind.EVENTUALLY]
     return Built(
         system,
-        election_properties(),
+        props,
         f"Itai-Rodeh election on a ring of {args.modules}, ids 1..{args.ids or args.modules}, "
         f"{net.order.value} links, {what}",
     )

@@ -15,7 +15,20 @@ from dataclasses import dataclass, field
 from protocol.checker.properties import Property
 from protocol.system import System
 
-__all__ = ["MODEL_MODULES", "Built", "ModelSpec", "SpecError", "get", "models", "register"]
+__all__ = [
+    "MAX_STATES",
+    "MODEL_MODULES",
+    "Built",
+    "ModelSpec",
+    "SpecError",
+    "get",
+    "models",
+    "register",
+    "require_affordable",
+]
+
+MAX_STATES = 1_000_000
+"""Default state budget of the randomised models' guard (`require_affordable`)."""
 
 MODEL_MODULES: tuple[str, ...] = (
     "specs.toys",
@@ -28,6 +41,22 @@ MODEL_MODULES: tuple[str, ...] = (
 
 class SpecError(ValueError):
     """An unknown model or variant, or options a model cannot take."""
+
+
+def require_affordable(n: int, ids: int, max_states: int | None) -> None:
+    """Refuse before exploring when ``n`` modules drawing from ``1..ids`` outgrow the budget.
+
+    Every module draws at once, so even up to rotation there are at least ``ids^n / n``
+    distinct states; building them would exhaust memory before any budget is checked.
+    """
+    import math
+
+    budget = max(max_states if max_states is not None else MAX_STATES, 1)
+    if n >= 1 and ids >= 1 and n * math.log(ids) > math.log(budget * n):
+        raise SpecError(
+            f"{n} modules drawing from 1..{ids} give {ids}^{n} first draws, more than "
+            f"--max-states {budget:,} allows; choose a smaller ring or id range"
+        )
 
 
 @dataclass

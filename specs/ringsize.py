@@ -26,14 +26,14 @@ from protocol.automaton import Stack, Tagged
 from protocol.checker import Bounds, Symmetry, check, explore
 from protocol.checker.markov import Chain, chain_of, probability
 from protocol.checker.model import Action
-from protocol.checker.properties import Property, always, deadlock, eventually, sometimes
+from protocol.checker.properties import Property, always, eventually, sometimes
 from protocol.checker.reduce import Abstracted, Abstraction, Scheduled
 from protocol.checker.rewards import reward_bounded
 from protocol.election import Election, ElectionMsg, ElectionState, Rounds, Status
 from protocol.network import Network, Order, Startup
 from protocol.ringsize import RingSize, SizeMsg, SizeState
 from protocol.system import System, View
-from specs.registry import Built, ModelSpec, SpecError, register
+from specs.registry import Built, ModelSpec, SpecError, register, require_affordable
 from specs.toys import ring
 
 __all__ = [
@@ -97,7 +97,11 @@ def ringsize_properties(n: int) -> list[Property]:
             _agree_when_quiet,
             "no size message in flight: every module has the same estimate",
         ),
-        deadlock("ends quiet", lambda v: not _size_messages(v), "it is message-terminating"),
+        eventually(
+            "ends quiet",
+            lambda v: not _size_messages(v),
+            "message-terminating: under weak fairness every run goes quiet",
+        ),
         sometimes("the estimate reaches N", lambda v: _final_estimate(v) == n),
         sometimes(
             "a wrong final estimate",
@@ -119,7 +123,7 @@ def ringsize_system(
         network=Network(order=order),
         ticks=False,
         startup=startup,
-        wide=n > 5,
+        wide=n > 5 or ids > 16,
     )
 
 
@@ -317,6 +321,9 @@ def _build(args: argparse.Namespace) -> Built:
 
     net = network_from(args, Network())
     n = args.modules
+    if getattr(args, "topology", None):
+        raise SpecError("ring size runs on a ring of --modules N; it takes no --topology")
+    require_affordable(n, args.ids, args.max_states)
     if args.quiet is None:
         if net.timed or net.lossy or net.duplicating or net.capacity is not None:
             raise SpecError("ring size without --quiet takes --network fifo or unordered only")

@@ -31,6 +31,10 @@ from specs.ringsize import ringsize_system
 
 __all__ = ["ErrorSample", "run_once", "sample_error", "wilson"]
 
+MAX_MODULES = 64
+MAX_IDS = 4096
+"""Sampling limits: a draw lists every id as an outcome, and a run takes about N^3 steps."""
+
 Z95 = 1.959963984540054
 """The two-sided 95% quantile of the standard normal."""
 
@@ -90,6 +94,11 @@ def sample_error(
     """Estimate P(the final estimate is wrong) from ``runs`` seeded runs."""
     if runs < 1:
         raise SpecError(f"--sample needs at least 1 run, got {runs}")
+    if n > MAX_MODULES or ids > MAX_IDS:
+        raise SpecError(
+            f"--sample takes up to {MAX_MODULES} modules and {MAX_IDS} ids (every draw lists "
+            f"its ids; a run takes about N^3 steps), got {n} and {ids}"
+        )
     system = ringsize_system(n, ids, order=order, startup=Startup.INTERLEAVED)
     rng = random.Random(seed)
     # Every message moves one hop; an estimate rises at most N - 2 times and each rise sends

@@ -75,10 +75,20 @@ def test_a_hop_count_compared_with_n_plus_one_never_elects_anyone() -> None:
     assert elected_with_probability(variant("hop-size-plus-one", 3)) == (0.0, 0.0, False)
 
 
-def test_rolltrack_check_reports_a_buggy_variant_with_exit_code_one(
+def test_rolltrack_check_passes_the_election_and_fails_each_buggy_variant(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     from sim.cli import main
 
+    assert main(["check", "election", "-n", "3", "--symmetry"]) == 0
+    assert "violated" not in capsys.readouterr().out
     assert main(["check", "election", "-n", "3", "--variant", "no-clash-bit"]) == 1
-    assert "at most one leader" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert _verdict(out, "at most one leader") == "violated" and "1: LEADER r0; 2: LEADER" in out
+    assert main(["check", "election", "-n", "3", "--variant", "hop-size-plus-one"]) == 1
+    assert _verdict(capsys.readouterr().out, "a leader is elected") == "violated"
+
+
+def _verdict(table: str, name: str) -> str:
+    row = next(line for line in table.splitlines() if line.startswith(name + "  "))
+    return row[len(name) :].split()[1]

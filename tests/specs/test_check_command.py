@@ -65,6 +65,12 @@ def test_a_bounded_run_says_it_is_incomplete_and_decides_nothing_it_cannot(
         (["check", "coins", "--network", "sideways"], "unknown network word 'sideways'"),
         (["check", "coins", "--delay", "-1"], "--delay must be at least 0"),
         (["check", "token-ring", "--modules", "0"], "--modules must be at least 1"),
+        (["check", "election", "-n", "40"], "40^40 first draws"),
+        (["check", "election", "-n", "3", "--ids", "100000000"], "first draws"),
+        (["check", "ringsize", "-n", "30"], "2^30 first draws"),
+        (["check", "election", "--topology", "0.B-1.F 1.B-0.F"], "no --topology"),
+        (["check", "ringsize", "--topology", "0.B-1.F 1.B-0.F"], "no --topology"),
+        (["check", "election", "--variant", "no-clash-bit", "--rounds", "none"], "its own"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(
