@@ -28,14 +28,7 @@ import argparse
 from collections.abc import Callable
 from typing import Any
 
-from protocol.checker.properties import (
-    Kind,
-    Property,
-    always,
-    deadlock,
-    eventually,
-    sometimes,
-)
+from protocol.checker.properties import Property, always, deadlock, eventually, sometimes
 from protocol.checker.reduce import Abstracted
 from protocol.election import Election, ElectionMsg, ElectionState, Rounds, Status
 from protocol.network import Network, Order, Startup
@@ -271,7 +264,7 @@ def _build(args: argparse.Namespace) -> Built:
     # The adversarial `eventually` fails on every correct election (draws can clash for
     # ever): the command leaves it out so that its exit code tells correct from buggy; the
     # probability-1 claim is `rolltrack analyze election`'s.
-    props = [p for p in election_properties() if p.kind is not Kind.EVENTUALLY]
+    props = [p for p in election_properties() if p.kind.value != "eventually"]
     return Built(
         system,
         props,
