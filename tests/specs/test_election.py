@@ -57,6 +57,21 @@ def test_six_modules_hold_every_property_with_and_without_symmetry() -> None:
     assert check(system, props).states == 177865
 
 
+@pytest.mark.parametrize(
+    ("n", "k", "states"),
+    [
+        pytest.param(5, 5, 119732, marks=pytest.mark.slow),
+        pytest.param(6, 6, 3367066, marks=pytest.mark.long),  # about eight minutes
+    ],
+)
+def test_ids_from_one_to_n_hold_every_property_over_every_schedule(
+    n: int, k: int, states: int
+) -> None:
+    result = check(*election(n, ids=k), symmetry=True)
+    assert result.complete and result.states == states
+    assert {d.name for d in result.discoveries.values() if d.ok} == HOLDING
+
+
 @pytest.mark.parametrize(("n", "k"), sorted(PINNED))
 def test_the_plain_eventually_fails_with_a_lasso_of_perpetual_clashes(n: int, k: int) -> None:
     # The checker treats draws as adversarial: equal ids can be drawn for ever. Correct.
