@@ -118,6 +118,11 @@ def test_three_modules_need_a_quiet_period_of_n_times_d_plus_one_ticks(
     assert shortest_safe_quiet(3, 2, deadline=deadline) == (safe, counterexample)
 
 
+@pytest.mark.long
+def test_four_modules_need_a_quiet_period_of_n_times_d_plus_one_ticks_too() -> None:
+    assert shortest_safe_quiet(4, 2, deadline=1) == (5, 21)  # about two minutes
+
+
 def test_two_modules_may_decide_after_one_quiet_tick_whatever_the_delay() -> None:
     assert [shortest_safe_quiet(2, 2, deadline=d)[0] for d in (0, 1, 2)] == [1, 1, 1]
 
