@@ -78,15 +78,30 @@ def network_from(args: argparse.Namespace, default: Network | None = None) -> Ne
     if getattr(args, "delay", None) is not None:
         if args.delay < 0:
             raise NetworkError(f"--delay must be at least 0, got {args.delay}")
+        if args.network != "fifo" and net.deadline not in (None, args.delay):
+            raise NetworkError(
+                f"--delay {args.delay} and --network deadline={net.deadline} disagree"
+            )
         net = replace(net, deadline=args.delay)
     return net
 
 
 def topology_from(args: argparse.Namespace, default: Topology) -> Topology:
-    """``--topology`` when given, else ``default``."""
-    if getattr(args, "topology", None):
-        return Topology.parse(args.topology, multi=True)
-    return default
+    """``--topology`` when given (its size must agree with an explicit ``--modules``), else
+    ``default``."""
+    text = getattr(args, "topology", None)
+    if text is None:
+        return default
+    if not text.strip():
+        raise SpecError("--topology is empty")
+    topology = Topology.parse(text, multi=True)
+    stated = getattr(args, "modules_given", None)
+    if stated is not None and stated != topology.modules:
+        raise SpecError(
+            f"--modules {stated} but --topology has {topology.modules} modules "
+            f"(prefix it with n={stated} to add unlinked ones)"
+        )
+    return topology
 
 
 INCOMPLETE = 3

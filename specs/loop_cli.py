@@ -21,7 +21,6 @@ from protocol.checker.properties import Property
 from protocol.checker.timing import terminal_values
 from protocol.commands.topologies import CHECKERS, Verdict
 from protocol.groundtruth import rolling_loops
-from protocol.network import Network
 from protocol.system import System
 from protocol.topology import Topology
 from specs.commands import network_from, topology_from
@@ -81,25 +80,7 @@ def _ac_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--oriented", action="store_true", help="probes name their port (the fix)")
 
 
-def _topology(args: argparse.Namespace) -> Topology:
-    """``--topology`` (its size must agree with an explicit ``--modules``), else a chain."""
-    text = getattr(args, "topology", None)
-    if text is not None and not text.strip():
-        raise SpecError("--topology is empty")
-    topology = topology_from(args, chain(args.modules))
-    stated = getattr(args, "modules_given", None)
-    if text and stated is not None and stated != topology.modules:
-        raise SpecError(
-            f"--modules {stated} but --topology has {topology.modules} modules "
-            f"(prefix it with n={stated} to add unlinked ones)"
-        )
-    return topology
-
-
 def _delay(args: argparse.Namespace) -> int:
-    given = Network.parse(args.network).deadline if args.network != "fifo" else None
-    if given is not None and args.delay is not None and given != args.delay:
-        raise SpecError(f"--delay {args.delay} and --network deadline={given} disagree")
     net = network_from(args)
     delay = 1 if net.deadline is None else net.deadline
     if net.lossy or net.duplicating:
@@ -147,7 +128,7 @@ def _settled(prop: Property) -> Property:
 
 def build_loop(args: argparse.Namespace) -> Built:
     """The ``loop`` model of ``rolltrack check``."""
-    topology = _topology(args)
+    topology = topology_from(args, chain(args.modules))
     n, delay = topology.modules, _delay(args)
     if args.changes < 0:
         raise SpecError(f"--changes must be >= 0, got {args.changes}")
@@ -203,7 +184,7 @@ def _loop_system(
 
 def build_ac(args: argparse.Namespace) -> Built:
     """The ``ac`` model of ``rolltrack check``."""
-    topology = _topology(args)
+    topology = topology_from(args, chain(args.modules))
     delay = _delay(args)
     if args.period < 1 or (args.window is not None and args.window < 0):
         raise SpecError("AC needs --period >= 1 and --window >= 0")

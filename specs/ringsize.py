@@ -18,6 +18,7 @@ Three models, all of `specs.toys.ring` modules:
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -47,6 +48,7 @@ __all__ = [
     "ringsize_properties",
     "ringsize_system",
     "shortest_safe_quiet",
+    "wrong_final_estimate",
 ]
 
 
@@ -88,6 +90,17 @@ def _final_estimate(view: View) -> int:
     return max((s.est for s in _sizes(view)), default=0)
 
 
+def wrong_final_estimate(n: int) -> Callable[[View], bool]:
+    """The run has ended wrong: every module started, no size message in flight, and the
+    (common) estimate below ``n``."""
+
+    def holds(view: View) -> bool:
+        started = len(_sizes(view)) == view.system.n
+        return started and not _size_messages(view) and _final_estimate(view) < n
+
+    return holds
+
+
 def ringsize_properties(n: int) -> list[Property]:
     """Invariants and non-vacuity of the ring-size algorithm on a ring of ``n``."""
     return [
@@ -105,7 +118,7 @@ def ringsize_properties(n: int) -> list[Property]:
         sometimes("the estimate reaches N", lambda v: _final_estimate(v) == n),
         sometimes(
             "a wrong final estimate",
-            lambda v: not _size_messages(v) and _final_estimate(v) < n,
+            wrong_final_estimate(n),
             "Monte Carlo: modules est apart drew the same ids (needs ids small enough)",
         ),
     ]
@@ -164,7 +177,7 @@ def ringsize_error(
         bounds=Bounds(max_states=max_states),
     )
     chain = chain_of(exp)
-    wrong = chain.states_where(lambda v: not _size_messages(v) and _final_estimate(v) < n)
+    wrong = chain.states_where(wrong_final_estimate(n))
     # Estimates and hop counts only grow: the graph is acyclic, and P(reach) is one backward
     # pass (reward-bounded reachability with no reward at all).
     (low,) = reward_bounded(chain, wrong, _free, 0, objective="min")

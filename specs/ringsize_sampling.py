@@ -25,9 +25,9 @@ from dataclasses import dataclass
 from protocol.checker.simulate import draw_branch
 from protocol.network import Order, Startup
 from protocol.ringsize import SizeState
-from protocol.system import System
+from protocol.system import System, View
 from specs.registry import SpecError
-from specs.ringsize import ringsize_system
+from specs.ringsize import ringsize_system, wrong_final_estimate
 
 __all__ = ["ErrorSample", "run_once", "sample_error", "wilson"]
 
@@ -72,17 +72,16 @@ def wilson(successes: int, trials: int, z: float = Z95) -> tuple[float, float]:
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def run_once(system: System, rng: random.Random, *, max_steps: int) -> tuple[int, int]:
-    """One run to quiescence under a uniformly random scheduler: (final estimate, steps)."""
+def run_once(system: System, rng: random.Random, *, max_steps: int) -> tuple[View, int]:
+    """One run to quiescence under a uniformly random scheduler: its last state, and steps."""
     _, key = draw_branch(rng, system.initial())
     for steps in range(max_steps + 1):
         successors = system.successors(key)
         if not successors:
-            modules = system.view(key).modules
-            estimates = [s.est for s in modules if isinstance(s, SizeState)]
-            if len(estimates) != len(modules):
+            view = system.view(key)
+            if not all(isinstance(s, SizeState) for s in view.modules):
                 raise AssertionError("a run ended quiet with a module that never started")
-            return min(estimates), steps
+            return view, steps
         _, branches = rng.choice(successors)
         _, key = draw_branch(rng, branches)
     raise AssertionError(f"a run did not go quiet within {max_steps} steps")
@@ -105,10 +104,11 @@ def sample_error(
     # at most N messages N hops: far below this cap, which only guards against a hang.
     cap = 50 * n**3 + 1000
     start = time.perf_counter()
+    is_wrong = wrong_final_estimate(n)
     wrong = total = 0
     for _ in range(runs):
-        final, steps = run_once(system, rng, max_steps=cap)
-        wrong += final < n
+        end, steps = run_once(system, rng, max_steps=cap)
+        wrong += is_wrong(end)
         total += steps
     return ErrorSample(
         modules=n,

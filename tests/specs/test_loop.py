@@ -236,8 +236,7 @@ def test_a_run_stopped_by_a_limit_exits_3_not_0(capsys: pytest.CaptureFixture[st
 
 
 def test_check_loop_with_ac_takes_an_explicit_window(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, _ = run(
-        capsys,
+    argv = [
         "check",
         "loop",
         "-n",
@@ -250,7 +249,8 @@ def test_check_loop_with_ac_takes_an_explicit_window(capsys: pytest.CaptureFixtu
         "0",
         "--window",
         "1",
-    )
+    ]
+    code, out, _ = run(capsys, *argv)
     assert code == 0 and "AC probes P=1 W=1" in out and "states 355 " in out
     code, out, _ = run(capsys, "check", "loop", "-n", "2", "--protocol", "fixed", "--ac", "1")
     assert "AC probes P=1 W=2" in out  # the default window is P + D

@@ -47,27 +47,18 @@ def test_the_committed_table_covers_n_2_to_8_and_d_1_to_3_and_matches_the_formul
         assert found == formula == min_timeout(n, d, g), (n, d)
 
 
-@pytest.mark.parametrize(("n", "delay"), [(n, d) for n in (2, 3, 4, 5) for d in (1, 2)])
-def test_the_committed_timeout_table_is_what_the_checker_finds(n: int, delay: int) -> None:
-    row = smallest_timeout(n, delay)
-    assert committed_rows()[(n, delay)] == (
-        row.period,
-        row.found,
-        row.formula,
-        row.configurations,
-        row.states,
-    )
-
-
 CHEAP = {(n, d) for n in (2, 3, 4, 5) for d in (1, 2)}
+CELLS = [
+    pytest.param(n, d, marks=() if (n, d) in CHEAP else pytest.mark.long)
+    for n in range(2, 9)
+    for d in (1, 2, 3)
+]
+"""Every cell of the committed table: the cheap ones in CI, the others (seconds to about five
+minutes each, n = 8 with D = 3 the longest) in ``make test-long``."""
 
 
-@pytest.mark.long
-@pytest.mark.parametrize(
-    ("n", "delay"), sorted({(n, d) for n in range(2, 9) for d in (1, 2, 3)} - CHEAP)
-)
-def test_every_other_committed_timeout_cell_is_what_the_checker_finds(n: int, delay: int) -> None:
-    # make test-long: from seconds (n = 2, D = 3) to about five minutes (n = 8, D = 3) a cell.
+@pytest.mark.parametrize(("n", "delay"), CELLS)
+def test_the_committed_timeout_table_is_what_the_checker_finds(n: int, delay: int) -> None:
     row = smallest_timeout(n, delay)
     assert committed_rows()[(n, delay)] == (
         row.period,

@@ -8,7 +8,6 @@ exact error is the same under every scheduler and both start-up modes, and (b) i
 from __future__ import annotations
 
 import random
-from collections.abc import Callable
 from fractions import Fraction
 
 import pytest
@@ -17,9 +16,8 @@ from protocol.checker import Symmetry, explore
 from protocol.checker.markov import chain_of, probability
 from protocol.network import Startup
 from protocol.ringsize import SizeState
-from protocol.system import View
 from specs.registry import SpecError
-from specs.ringsize import ringsize_system
+from specs.ringsize import ringsize_system, wrong_final_estimate
 from specs.ringsize_sampling import run_once, sample_error, wilson
 
 EXACT = {
@@ -31,14 +29,6 @@ EXACT = {
 }
 
 
-def _wrong_and_quiet(n: int) -> Callable[[View], bool]:
-    def holds(view: View) -> bool:
-        sizes = [s for s in view.modules if isinstance(s, SizeState)]
-        return not view.in_flight() and len(sizes) == n and min(s.est for s in sizes) < n
-
-    return holds
-
-
 @pytest.mark.parametrize(
     "n",
     [3, 4, pytest.param(5, marks=pytest.mark.long)],  # 5: 244,451 states, two minutes
@@ -47,7 +37,7 @@ def test_interleaved_start_up_errs_exactly_as_often_under_every_scheduler(n: int
     # Modules woken one at a time (or by a first message), min and max over all schedulers.
     system = ringsize_system(n, 2, startup=Startup.INTERLEAVED)
     chain = chain_of(explore(system, symmetry=Symmetry(system)))
-    wrong = chain.states_where(_wrong_and_quiet(n))
+    wrong = chain.states_where(wrong_final_estimate(n))
     both = [probability(chain, wrong, objective=o, exact=True) for o in ("min", "max")]
     assert both == [EXACT[(n, 2)]] * 2
 
@@ -74,8 +64,11 @@ def test_a_run_ends_quiet_with_every_module_started_and_agreeing() -> None:
     system = ringsize_system(7, 3, startup=Startup.INTERLEAVED)
     rng = random.Random(7)
     for _ in range(20):
-        final, steps = run_once(system, rng, max_steps=20_000)
-        assert 2 <= final <= 7 and steps >= 7  # every module started and sent at least once
+        end, steps = run_once(system, rng, max_steps=20_000)
+        estimates = {s.est for s in end.modules if isinstance(s, SizeState)}
+        assert len(end.modules) == 7 and not end.in_flight()
+        assert len(estimates) == 1 and 2 <= estimates.pop() <= 7
+        assert steps >= 7  # every module started and sent at least once
 
 
 def test_a_run_that_does_not_go_quiet_is_reported_not_counted() -> None:
