@@ -91,8 +91,8 @@ def controller_system(
 ) -> WorldSystem:
     """The module program of ``config`` on ``topology`` (see the module docstring).
 
-    ``fall_while_rolling`` lets the loop fall only while every module on it rolls (a fall
-    mid-roll), not at any moment; the exhaustive end-to-end models need it to stay small.
+    ``fall_while_rolling`` lets the loop fall only while every module on it rolls or turns (a
+    fall mid-roll), not at any moment; the exhaustive end-to-end models need it to stay small.
     """
     env = loop_environment(topology, changes)
     if commands:
@@ -119,10 +119,10 @@ def controller_system(
 
 
 def _rolling(view: View) -> bool:
-    """Every module on a rolling loop rolls (and there is such a module)."""
+    """Every module on a rolling loop rolls or turns (and there is such a module)."""
     truth = truth_of(view.topology).in_loop
     on_loop = [m for on, m in zip(truth, layers(view, ModesState), strict=True) if on]
-    return bool(on_loop) and all(m is not None and m.mode is Mode.ROLL for m in on_loop)
+    return bool(on_loop) and all(m is not None and m.mode.moving for m in on_loop)
 
 
 # -- properties ----------------------------------------------------------------------------------

@@ -134,10 +134,13 @@ def test_random_runs_of_every_protocol_on_rings_up_to_twelve_stand_up_and_roll(n
     assert {"the loop rolls", "a fall is recovered"} <= set(result.witnessed)
 
 
-def test_random_runs_of_a_chain_of_eight_that_closes_rolls_then_falls_and_recovers() -> None:
-    config = _config(8, ids=8)
+@pytest.mark.parametrize("n", [4, 6, 8])
+def test_random_runs_of_a_chain_that_closes_detect_size_elect_roll_fall_and_recover(n: int) -> None:
+    # every protocol, AC included: the chain closes, the loop is detected, sized, elects a
+    # leader, rolls, turns on a command, falls while rolling and recovers
+    config = _config(n, ids=8)
     system = controller_system(
-        chain(8),
+        chain(n),
         config,
         world=World(falls=1),
         changes=1,
@@ -147,14 +150,15 @@ def test_random_runs_of_a_chain_of_eight_that_closes_rolls_then_falls_and_recove
     )
     result = simulate(
         system,
-        _safety(),
+        controller_properties(),
         runs=3,
-        steps=6000,
-        seed=8,
+        steps=600 * n,
+        seed=n,
         environment_weight=0.2,
         sample_outcomes=True,
     )
     assert result.ok
+    assert {"the loop rolls", "a fall is recovered"} <= set(result.witnessed)
 
 
 TestProgramOnAChainOfFour = model_machine(

@@ -66,3 +66,11 @@ def test_bad_input_is_one_line_and_exit_2(argv: list[str], message: str, capsys)
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and "\n" not in err
+
+
+def test_the_demo_charts_every_recovery_and_mode_finding(tmp_path) -> None:
+    from specs.recovery_charts import write_charts
+
+    written = write_charts(tmp_path)
+    charts = [p for p in written if p.suffix == ".svg"]
+    assert len(charts) == 6 and all(p.read_text().startswith("<svg") for p in charts)
