@@ -130,6 +130,7 @@ class Engine:
         host: JointHost | None = None,
         memo: int = 0,
         break_force: float | None = None,
+        build: Callable[[World], Loop] | None = None,
     ) -> None:
         self.config, self.timeouts = config, dict(timeouts or {})
         if config.gui and not display_available():
@@ -148,12 +149,17 @@ class Engine:
         )
         self.world = World(config.world_settings, gui=config.gui)
         try:
-            self.loop: Loop = build_loop(
-                self.world,
-                config.modules,
-                angles=None if angles is None else list(angles),
-                params=config.params,
-                on=config.stance,
+            # ``build`` assembles something else than a closed loop (a snake: `sim.chain`)
+            self.loop: Loop = (
+                build(self.world)
+                if build is not None
+                else build_loop(
+                    self.world,
+                    config.modules,
+                    angles=None if angles is None else list(angles),
+                    params=config.params,
+                    on=config.stance,
+                )
             )
         except BaseException:
             self.world.close()
@@ -189,6 +195,7 @@ class Engine:
         )
         self._events: list[_Event] = []
         self._watchers: list[Callable[[Engine], None]] = []
+        self._before_steps: list[Callable[[Engine], None]] = []
         self._stopped = False
         self._program_wall = 0.0
         self._closure_start = self.loop.closure_error()
@@ -213,6 +220,11 @@ class Engine:
         """Call ``action(engine)`` after every control step (a scenario that reacts to what
         happens: a command once the loop has stood up, say)."""
         self._watchers.append(action)
+
+    def before_step(self, action: Callable[[Engine], None]) -> None:
+        """Call ``action(engine)`` before every physics step (forces that last one step:
+        `sim.compliance.ConnectorSprings`)."""
+        self._before_steps.append(action)
 
     def stop(self) -> None:
         """End the run after the current physics step (before ``config.seconds``)."""
@@ -256,6 +268,8 @@ class Engine:
                 control += 1
                 for watcher in self._watchers:
                     watcher(self)
+            for before in self._before_steps:
+                before(self)
             world.step()
             if self._breakable:
                 for ends in self.loop.break_overloaded():

@@ -1,0 +1,303 @@
+"""Scenario: a snake lying on its side curls into a loop, which stands itself up and rolls away.
+
+Section 7.3 of the paper. ``run(**options)`` is what ``rolltrack sim snake`` and the tests call.
+A chain of ``modules`` lies on its LEFT or RIGHT faces (`sim.chain.build_chain`), straight or
+with every pitch and yaw bent by up to ``bend`` degrees (seeded), every module powered up at
+once and running `protocol.controller.program` -- the code the checker verifies -- through
+`sim.bridge.Bridge`, as `sim.scenarios.recover` does. At power-up the remote broadcasts
+`sim.curl.Curl` (N): every module, IDLE because it is not in a loop, curls its pitch and yaw to
+the regular N-gon's (`sim.curl.CurlHost`); the free end faces latch once within the capture
+range (`sim.chain.EndSeeker`, `sim.chain.CAPTURE`). Then, with nothing else told: AC hears
+probes across the new connector, NOTALOOP falls silent and declares the loop, ring size learns
+N, election picks a leader, every module reads FALLEN (the loop lies on its side), the modes
+go IDLE -> RECOVERY, the hop-counted sequence stands the loop up and the gait rolls it away.
+`sim.scenarios.phases` times each phase.
+
+**Success**: the ends docked, the loop stood and then rolled a module length (2k) from where
+it stood, within the bound: `recover.time_bound` plus the curl's ramp and `CURL_SLACK`.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from protocol.automaton import Note
+from sim.chain import CAPTURE, STRAIGHT, EndSeeker, Side, build_chain
+from sim.connectors import DockTolerance
+from sim.controllers import Angles
+from sim.curl import CURL_SECONDS, Curl, CurlHost
+from sim.gaits import DEFAULT_GAIT, GAITS, default_theta
+from sim.layout import superbot_layout
+from sim.model import ModuleParams
+from sim.record import Camera, VideoRecorder
+from sim.scenarios.config import RecordConfig, ScenarioConfig, ScenarioError
+from sim.scenarios.engine import Engine
+from sim.scenarios.hosted import MEMO, Watch, program_sensors, summary_numbers
+from sim.scenarios.phases import PHASES, Phases, durations
+from sim.scenarios.program import ProgramSetup, program_setup
+from sim.scenarios.recover import time_bound
+
+__all__ = ["CURL_SLACK", "MAX_BEND", "SnakeResult", "run", "snake_camera", "start_pose"]
+
+CURL_SLACK = 3.0
+"""Seconds allowed, beyond the curl's ramp, for the ends to latch and AC to hear them."""
+MAX_BEND = 30.0
+"""Largest starting bend of a joint, degrees (beyond, a bent snake may lie on itself)."""
+AFTER_ROLLED = 1.0
+"""A run that succeeded goes on this long (simulated seconds), then stops."""
+
+
+@dataclass(frozen=True, slots=True)
+class SnakeResult:
+    """What one snake run measured (times in simulated seconds from power-up)."""
+
+    modules: int
+    side: str
+    bend: float
+    seed: int
+    table: str
+    torque: float
+    curl_into: int
+    curl_seconds: float
+    capture: str
+    success: bool
+    closed: bool
+    closest_gap: float | None
+    """The smallest gap between the free end faces before they latched, m."""
+    events: dict[str, float | None]
+    """When each phase ended (`sim.scenarios.phases.PHASES`)."""
+    phases: dict[str, float | None]
+    """Each phase's seconds."""
+    time_to_roll: float | None
+    leader: int | None
+    sizes: tuple[int | None, ...]
+    recovery_started: float | None
+    terminated: float | None
+    bound: float
+    seconds: float
+    final_tilt: float
+    final_modes: tuple[str, ...]
+    idle_relapses: int
+    mismatches: int
+    docks: int
+    """Connectors latched by the ends (1: the closing one)."""
+    real_time_factor: float
+    program_share: float
+    ticks: str
+    schedule: str
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-ready dict."""
+        out = summary_numbers(asdict(self))
+        for key in ("events", "phases"):
+            out[key] = {k: None if v is None else round(v, 3) for k, v in out[key].items()}
+        return out
+
+    def render(self) -> str:
+        """A short table for people."""
+
+        def at(t: float | None) -> str:
+            return "never" if t is None else f"{t:.2f} s"
+
+        gap = self.closest_gap
+        bent = f", joints bent up to {self.bend:g}°" if self.bend else ", straight"
+        rows = [
+            ("snake", f"{self.modules} modules on its {self.side.upper()} faces{bent}"),
+            ("command", f"Curl({self.curl_into}) at power-up, ramp {self.curl_seconds:g} s"),
+            ("capture", self.capture),
+            ("closest gap", "-" if gap is None else f"{gap * 1e3:.1f} mm"),
+        ]
+        for name in PHASES:
+            spent = self.phases[name]
+            took = "-" if spent is None else f"{spent:.2f} s"
+            rows.append((f"  {name}", f"{took:>8}  (done at {at(self.events[name])})"))
+        who = "none elected" if self.leader is None else f"module {self.leader}"
+        rows += [
+            ("power-up to rolling", at(self.time_to_roll)),
+            ("sizes learned", ", ".join("-" if s is None else str(s) for s in self.sizes)),
+            ("leader", who),
+            ("table", f"{self.table}, joints {self.torque:g} N m"),
+            ("schedule", self.schedule),
+            ("bound", f"{self.bound:.1f} s"),
+            ("result", "closed, stood and rolling" if self.success else "FAILED"),
+            ("final tilt", f"{self.final_tilt:.1f}° (axle from horizontal)"),
+            ("real-time factor", f"{self.real_time_factor:.1f}x, program {self.program_share:.0%}"),
+            ("ticks", self.ticks),
+        ]
+        width = max(len(k) for k, _ in rows)
+        return "\n".join(f"{k.ljust(width)}  {v}" for k, v in rows)
+
+
+def start_pose(modules: int, bend: float, seed: int) -> list[Angles]:
+    """Every module's starting joints: straight, each pitch and yaw bent by a seeded uniform
+    amount in ``[-bend, bend]`` degrees."""
+    if bend == 0:
+        return [STRAIGHT] * modules
+    rng = random.Random(seed * 7919 + modules)
+    return [(rng.uniform(-bend, bend), 90.0, rng.uniform(-bend, bend)) for _ in range(modules)]
+
+
+def snake_camera(modules: int, k: float, *, width: int = 320, height: int = 240) -> Camera:
+    """A camera above and to the side that frames a straight snake of ``modules`` (2kn)."""
+    fov = 50.0
+    distance = 0.5 * modules * 2 * k / math.tan(math.radians(fov / 2)) + k
+    return Camera(width=width, height=height, distance=distance, yaw=30.0, pitch=-40.0, fov=fov)
+
+
+def run(
+    *,
+    modules: int = 6,
+    side: Side = "left",
+    bend: float = 0.0,
+    seed: int = 0,
+    table: str | None = None,
+    torque: float | None = None,
+    curl_seconds: float = CURL_SECONDS,
+    curl_into: int | None = None,
+    capture: DockTolerance = CAPTURE,
+    seconds: float | None = None,
+    gui: bool = False,
+    record: Path | None = None,
+    csv: Path | None = None,
+    plot: Path | None = None,
+    summary: Path | None = None,
+    fps: float = 20.0,
+    params: ModuleParams | None = None,
+    program: Mapping[str, Any] | None = None,
+    stop_when_rolled: bool = True,
+) -> SnakeResult:
+    """Lay a snake of ``modules`` on ``side``, tell it to curl into ``curl_into`` (default
+    ``modules``) and let the module program close, stand and roll it (module docstring)."""
+    _check(side, bend, curl_seconds, curl_into)
+    base = params or ModuleParams()
+    setup = program_setup(modules, table, params=base, torque=torque, **dict(program or {}))
+    bound = seconds if seconds is not None else snake_bound(setup, curl_seconds)
+    start = start_pose(modules, bend, seed)
+    config = ScenarioConfig(
+        modules=modules,
+        seconds=bound,
+        seed=seed,
+        stance=side,
+        sensors=program_sensors(),
+        record=RecordConfig(trajectory=csv, summary=summary, video=record, plot=plot, fps=fps),
+        params=replace(base, torque=setup.torque),
+        gui=gui,
+    )
+    layout = superbot_layout()
+    gait = GAITS[DEFAULT_GAIT].build(modules, default_theta(modules), layout)
+    host = CurlHost(setup.stack, start, gait=gait, duration=setup.duration, seconds=curl_seconds)
+    engine = Engine(
+        config,
+        setup.stack,
+        timeouts=setup.timeouts(),
+        host=host,
+        memo=MEMO,
+        build=lambda w: build_chain(w, modules, angles=start, params=config.params, side=side),
+    )
+    with engine:
+        k = layout.geometry.k
+        if engine.video is not None:
+            engine.video = VideoRecorder(snake_camera(modules, k), fps=fps)
+        seeker, phases = EndSeeker(capture), Phases(setup.stack)
+        watch = Watch(setup, module_length=2 * k)
+        cmd = Curl(curl_into or modules)
+        engine.at(0.0, lambda e: _broadcast_curl(e, host, cmd))
+        engine.watch(lambda e: _seek(e, seeker, phases))
+        engine.watch(watch)
+        engine.watch(lambda e: phases(e.world.time, e.bridge.states, e.bridge.notes))
+        if stop_when_rolled:
+            engine.watch(lambda e: _stop_after_rolling(e, watch))
+        stats = engine.run(write=False)
+        events = phases.events(watch.stood, watch.rolled)
+        tilt = engine.recorder.tilts[-1]
+        success = bool(seeker.docked) and watch.rolled is not None and watch.rolled <= bound
+        result = SnakeResult(
+            modules=modules,
+            side=side,
+            bend=bend,
+            seed=seed,
+            table=setup.table,
+            torque=setup.torque,
+            curl_into=cmd.modules,
+            curl_seconds=curl_seconds,
+            capture=_capture_text(capture),
+            success=success and tilt <= 45.0,
+            closed=bool(seeker.docked),
+            closest_gap=seeker.closest,
+            events=dict(zip(PHASES, events, strict=True)),
+            phases=durations(events),
+            time_to_roll=watch.rolled,
+            leader=watch.leader,
+            sizes=phases.sizes,
+            recovery_started=watch.recovery_started,
+            terminated=watch.terminated,
+            bound=bound,
+            seconds=stats.seconds,
+            final_tilt=tilt,
+            final_modes=tuple(str(m) for m in watch.modes),
+            idle_relapses=watch.relapses,
+            mismatches=watch.mismatches,
+            docks=len(seeker.docked),
+            real_time_factor=stats.real_time_factor,
+            program_share=stats.program_wall / stats.wall if stats.wall > 0 else 0.0,
+            ticks=engine.describe(),
+            schedule=setup.describe(),
+        )
+        engine.write(stats, {"snake": result.to_json(), "program": setup.config.as_dict()})
+    return result
+
+
+def snake_bound(setup: ProgramSetup, curl_seconds: float) -> float:
+    """The stated bound: the curl's ramp and `CURL_SLACK`, then `recover.time_bound`."""
+    return curl_seconds + CURL_SLACK + time_bound(setup)
+
+
+def _check(side: str, bend: float, curl_seconds: float, curl_into: int | None) -> None:
+    if side not in ("left", "right"):
+        raise ScenarioError(f"--side must be left or right, got {side!r}")
+    if not (math.isfinite(bend) and 0 <= bend <= MAX_BEND):
+        raise ScenarioError(f"--bend must be in [0, {MAX_BEND:g}] degrees, got {bend}")
+    if not (math.isfinite(curl_seconds) and 0 < curl_seconds <= 60):
+        raise ScenarioError(f"--curl-seconds must be in (0, 60], got {curl_seconds}")
+    if curl_into is not None and not 3 <= curl_into <= 40:
+        raise ScenarioError(f"the curl's loop size must be in 3..40, got {curl_into}")
+
+
+def _capture_text(capture: DockTolerance) -> str:
+    return (
+        f"faces within {capture.distance * 1e3:g} mm, normals within {capture.axis_deg:g}°, "
+        f"twist within {capture.rotation_deg:g}°"
+    )
+
+
+def _broadcast_curl(engine: Engine, host: CurlHost, cmd: Curl) -> None:
+    now = engine.world.time
+    for i in range(engine.config.modules):
+        if host.command(i, cmd, now):
+            engine.bridge.notes.append((now, i, Note("curl", cmd.modules)))
+
+
+def _seek(engine: Engine, seeker: EndSeeker, phases: Phases) -> None:
+    for a, b in seeker.seek(engine.loop, engine.world.time):
+        phases.dock(engine.world.time, a, b)
+
+
+def _stop_after_rolling(engine: Engine, watch: Watch) -> None:
+    if watch.rolled is not None and engine.world.time >= watch.rolled + AFTER_ROLLED:
+        engine.stop()
+
+
+def demo_outputs(out: Path, *, fps: float = 4.0) -> list[Path]:
+    """The demo step: a 6-module snake curls, closes, stands up and rolls away (MP4 if
+    imageio-ffmpeg is there, else GIF) and its JSON summary."""
+    from sim.record import can_write_mp4
+
+    video = out / ("snake_6.mp4" if can_write_mp4() else "snake_6.gif")
+    summary = out / "snake_6.json"
+    run(record=video, summary=summary, fps=fps)
+    return [video, summary]
