@@ -1,5 +1,7 @@
 """``rolltrack sim recover | complete | faults``: the module program on a simulated loop.
 
+``sim snake`` (`sim.commands.snake`) is registered here too and reuses these options.
+
 Mounted by `sim.commands.sim` (one call, `register_program_scenarios`); pybullet is imported
 only when a subcommand runs. Bad input -- an odd size, a table with no plan for that size, an
 unsafe program configuration (`protocol.controller.ControllerError`, naming the field) -- is
@@ -131,6 +133,9 @@ def register_program_scenarios(
     )
     _outputs(faults)
     faults.set_defaults(handler=_faults)
+    from sim.commands.snake import register_snake  # it reuses this file's options
+
+    register_snake(scenarios)
 
 
 def _check_display(args: argparse.Namespace) -> None:

@@ -1,0 +1,104 @@
+"""A snake on its side curls into a loop; the unchanged module program stands it up; it rolls."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+from typing import Any
+
+import pytest
+
+from sim.chain import CAPTURE
+from sim.cli import main
+from sim.commands.snake import MAX_BEND as COMMAND_MAX_BEND
+from sim.scenarios.phases import PHASES, durations
+from sim.scenarios.snake import MAX_BEND, run
+
+pytestmark = pytest.mark.sim
+
+CURL_DONE = (2.0, 2.5)
+"""docs/findings.md: the ends latch 2.0-2.2 s after power-up (the 2 s curl's last 1-2 %) ..."""
+STARTUP = 2.5
+"""... detect, size and elect take under 2 s after the latch ..."""
+SEQUENCE_REPAIRED = 37.5
+"""... and the repaired table's 45 steps take 37.5 s, so the loop stands 36-37 s after the
+leader is elected (the sequence, less the last step's return)."""
+RECOVER_WINDOW = (35.5, 38.0)
+
+
+@pytest.fixture(scope="module")
+def six() -> tuple[int, dict[str, Any]]:
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        code = main(["sim", "snake", "--modules", "6", "--format", "json"])
+    return code, json.loads(buffer.getvalue())
+
+
+def test_a_six_module_snake_curls_closes_is_detected_sized_elected_stands_and_rolls(
+    six: tuple[int, dict[str, Any]],
+) -> None:
+    code, r = six
+    assert code == 0 and r["success"] is True and r["closed"] is True
+    assert r["docks"] == 1  # only the closing connector: no side face latched in the fold-up
+    assert r["sizes"] == [6] * 6 and r["leader"] is not None and r["mismatches"] == 0
+    assert r["idle_relapses"] == 0
+    events = [r["events"][p] for p in PHASES]
+    assert all(e is not None for e in events) and events == sorted(events)
+    assert CURL_DONE[0] <= r["events"]["curl"] <= CURL_DONE[1]
+    assert r["events"]["elect"] - r["events"]["curl"] < STARTUP
+    assert RECOVER_WINDOW[0] <= r["phases"]["recover"] <= RECOVER_WINDOW[1]
+    assert r["phases"]["roll"] < 2.0
+    assert set(r["final_modes"]) == {"ROLL"} and r["final_tilt"] <= 20.0
+
+
+def test_the_curl_brings_the_ends_well_inside_the_capture_range(
+    six: tuple[int, dict[str, Any]],
+) -> None:
+    _, r = six
+    assert r["closest_gap"] < CAPTURE.distance / 3  # 1.1 mm measured, 10 mm captured
+
+
+def test_told_the_wrong_size_the_snake_curls_into_an_arc_that_never_closes_and_stays_idle() -> None:
+    r = run(curl_into=8, seconds=5.0)
+    assert not r.closed and not r.success and r.docks == 0
+    assert set(r.final_modes) == {"IDLE"} and r.sizes == (None,) * 6
+    assert r.closest_gap is not None and r.closest_gap > 0.2
+
+
+def test_with_five_newton_metre_joints_floor_friction_stops_the_middle_joints_short() -> None:
+    r = run(torque=5.0, seconds=5.0)
+    assert not r.closed and set(r.final_modes) == {"IDLE"}
+    assert r.closest_gap is not None and r.closest_gap > CAPTURE.distance
+
+
+def test_phase_durations_chain_the_events_and_stop_at_the_first_missing_one() -> None:
+    got = durations([2.0, 2.1, 2.6, 3.5, 3.4, 40.0, 41.0])
+    assert got["curl"] == 2.0 and got["elect"] == 0.0
+    assert got["recover"] == pytest.approx(36.5) and got["roll"] == pytest.approx(1.0)
+    missing = durations([2.0, None, 2.6, 3.5, 3.7, 40.0, 41.0])
+    assert missing["curl"] == 2.0 and all(missing[p] is None for p in PHASES[1:])
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--bend", "31"], "--bend must be in [0, 30]"),
+        (["--bend", "nan"], "--bend must be in"),
+        (["--curl-seconds", "0"], "--curl-seconds must be in (0, 60]"),
+        (["--curl-seconds", "inf"], "--curl-seconds must be in"),
+        (["-n", "7"], "--modules must be even"),
+        (["--seconds", "-1"], "--seconds must be positive"),
+        (["--table", "printed", "-n", "8"], "Table 3 is for 6 modules"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(
+    argv: list[str], needle: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["sim", "snake", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and len(err.splitlines()) == 1
+
+
+def test_the_command_refuses_the_bend_the_scenario_refuses() -> None:
+    assert COMMAND_MAX_BEND == MAX_BEND
