@@ -6,11 +6,12 @@ actuates. The rolling gait is not part of the verified program (it maps raw acce
 vectors to joint angles, Eq 1). The host arbitrates, each control period, after the bridge
 has stepped every module (messages, ``Sense(Orientation)``, ``Tick``):
 
-- **ROLL** and **TURN** (no turning gait yet: TURN rolls): the reactive gait
-  (`sim.controllers.ReactiveGait`) is fed ``Sense(vector)`` with the module's raw
-  accelerometer reading and its ``Actuate`` drives the joints. The gait starts afresh
-  (state ``None``) each time the module enters a moving mode, so a pose from before a fall
-  is never replayed.
+- **ROLL** and **TURN**: the reactive gait (`sim.controllers.ReactiveGait`) is fed
+  ``Sense(vector)`` with the module's raw accelerometer reading and its ``Actuate`` drives
+  the joints: the rolling gait in ROLL, the turning gait (``turn_gait``, `sim.turning`: the
+  roll twist of section 5) in TURN, or the rolling gait if none is given. The gait starts
+  afresh (state ``None``) each time the module enters a moving mode, so a pose from before
+  a fall is never replayed.
 - **RECOVERY**: the recovery layer's ``Actuate`` effects drive the joints, not as a jump: each
   new target starts a *ramp*, the joint targets moving along the straight line from the
   previous step's pose to the new one in ``duration`` seconds, all three joints starting and
@@ -113,6 +114,8 @@ class ProgramHost:
         The rolling gait's mapping (`sim.gaits`); ``None`` holds the pose in ROLL and TURN.
     duration
         Seconds of each recovery step's ramp (`ramp_duration`).
+    turn_gait
+        The mapping TURN runs (`sim.turning.turning_mapping`); ``None``: TURN rolls.
     """
 
     def __init__(
@@ -122,9 +125,11 @@ class ProgramHost:
         *,
         gait: GaitMapping | None,
         duration: float,
+        turn_gait: GaitMapping | None = None,
     ) -> None:
         self.stack, self.duration = stack, duration
         self.gait = None if gait is None else ReactiveGait(gait)
+        self.turn_gait = self.gait if turn_gait is None else ReactiveGait(turn_gait)
         n = len(start)
         self.targets: list[Angles] = list(start)
         self.modes: list[Mode | None] = [None] * n
@@ -158,7 +163,7 @@ class ProgramHost:
                 self._recover(i, now, bridge.joints[i] if fresh else None)
             elif mode is not None and mode.moving:
                 self.ramps[i] = None
-                self._roll(i, vectors[i])
+                self._roll(i, vectors[i], turning=mode is Mode.TURN)
             else:
                 self.ramps[i] = None
         return list(self.targets)
@@ -173,10 +178,11 @@ class ProgramHost:
         if ramp is not None:
             self.targets[i] = ramp.at(now)
 
-    def _roll(self, i: int, vector: Angles) -> None:
-        if self.gait is None:
+    def _roll(self, i: int, vector: Angles, *, turning: bool = False) -> None:
+        gait = self.turn_gait if turning else self.gait
+        if gait is None:
             return
-        outcome = self.gait.step(self._gait_states[i], Sense(vector))[0]
+        outcome = gait.step(self._gait_states[i], Sense(vector))[0]
         self._gait_states[i] = outcome.state
         for effect in outcome.effects:
             if isinstance(effect, Actuate):

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from sim.commands.program import ProgramCommandError, register_program_scenarios
+from sim.commands.turn import register_turn
 
 __all__ = ["INPUT_ERRORS", "SimError", "register"]
 
@@ -77,6 +78,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     roll.add_argument("--format", choices=("text", "json"), default="text")
     roll.set_defaults(handler=_roll)
     register_program_scenarios(scenarios)  # recover, complete, faults (sim.commands.program)
+    register_turn(scenarios)  # turn (sim.commands.turn)
 
 
 def _roll(args: argparse.Namespace) -> int:

@@ -24,6 +24,7 @@ from protocol.automaton import Note, Update
 from protocol.controller import LEADER_ORACLE, layer_state, mode_of
 from protocol.election import Status
 from protocol.modes import Mode
+from sim.controllers import GaitMapping
 from sim.gaits import DEFAULT_GAIT, GAITS, default_theta
 from sim.host import ProgramHost
 from sim.layout import superbot_layout
@@ -66,6 +67,7 @@ def hosted_engine(
     gait: str = DEFAULT_GAIT,
     leader: int | None = None,
     break_force: float | None = None,
+    turn_gait: GaitMapping | None = None,
 ) -> tuple[Engine, ProgramHost]:
     """The engine and host that run ``setup``'s program on every module (module docstring)."""
     if gait not in GAITS:
@@ -74,7 +76,9 @@ def hosted_engine(
     n = config.modules
     mapping = GAITS[gait].build(n, default_theta(n), layout)
     start = [layout.regular_angles(n)] * n
-    host = ProgramHost(setup.stack, start, gait=mapping, duration=setup.duration)
+    host = ProgramHost(
+        setup.stack, start, gait=mapping, duration=setup.duration, turn_gait=turn_gait
+    )
     engine = Engine(
         config,
         setup.stack,

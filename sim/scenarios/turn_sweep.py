@@ -1,0 +1,132 @@
+"""The turning sweep: heading rate and falls against gamma for 6, 8 and 10 modules.
+
+``python -m sim.scenarios.turn_sweep OUT.json [--workers W]`` runs every cell of `CELLS`
+(each `SEEDS` seeds, `SECONDS` of turning) and writes one JSON row per run; `summarise` turns
+the rows into one line per cell (mean and spread of the heading rate, falls out of runs).
+`sim.turn_figures` draws the committed figures from the JSON (``docs/turning``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import os
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["CELLS", "SECONDS", "SEEDS", "Cell", "cells", "run_cell", "summarise"]
+
+SECONDS = 6.0
+SEEDS = (0, 1, 2)
+MODULES = (6, 8, 10)
+GAMMAS = (0.0, 5.0, 10.0, 20.0)
+CONNECTORS = ("rigid", "soft")
+
+Cell = tuple[int, float, bool, bool, str]
+"""(modules, gamma, counter_balance, weak_motors, connectors)."""
+
+
+def cells() -> Iterator[Cell]:
+    """Every cell: sizes x gammas x counter-balance x connectors, then weakened motors for
+    six modules."""
+    for n, g, cb, c in itertools.product(MODULES, GAMMAS, (True, False), CONNECTORS):
+        yield (n, g, cb, False, c)
+    for g, c in itertools.product(GAMMAS[1:3], CONNECTORS):
+        yield (6, g, True, True, c)
+
+
+CELLS = tuple(cells())
+
+
+def run_cell(job: tuple[Cell, int]) -> dict[str, Any]:
+    """One run of a cell at a seed, as a JSON row."""
+    from sim.scenarios.turn import run
+
+    (n, gamma, cb, weak, connectors), seed = job
+    result = run(
+        modules=n,
+        gamma=gamma,
+        counter_balance=cb,
+        weak_motors=weak,
+        connectors=connectors,
+        seconds=SECONDS,
+        seed=seed,
+    )
+    row = result.to_json()
+    row["track"] = [[round(x, 3), round(y, 3)] for x, y in result.track]
+    return row
+
+
+def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One line per cell: runs, falls, mean and standard deviation of deg/s and deg/m over
+    the runs that did not fall, mean |deg/m|, mean twist reached and loads."""
+    groups: dict[Cell, list[dict[str, Any]]] = {}
+    for r in rows:
+        key = (r["modules"], r["gamma"], r["counter_balance"], r["weak_motors"], r["connectors"])
+        groups.setdefault(key, []).append(r)
+    out = []
+    for key, runs in sorted(groups.items()):
+        kept = [r for r in runs if not r["fell"]]
+        rate = np.array([r["deg_per_s"] for r in kept]) if kept else np.zeros(0)
+        per_m = np.array([r["deg_per_m"] for r in kept]) if kept else np.zeros(0)
+        out.append(
+            {
+                "modules": key[0],
+                "gamma": key[1],
+                "counter_balance": key[2],
+                "weak_motors": key[3],
+                "connectors": key[4],
+                "runs": len(runs),
+                "falls": len(runs) - len(kept),
+                "deg_per_s_mean": _round(rate.mean()) if len(rate) else None,
+                "deg_per_s_std": _round(rate.std()) if len(rate) else None,
+                "deg_per_m_mean": _round(per_m.mean()) if len(per_m) else None,
+                "abs_deg_per_m_mean": _round(np.abs(per_m).mean()) if len(per_m) else None,
+                "speed_mean": _round(np.mean([r["speed"] for r in kept])) if kept else None,
+                "twist_reached": _round(np.mean([r["twist_reached"] for r in runs])),
+                "load_turn_max": _round(max(r["load_turn"] for r in runs)),
+                "load_roll_max": _round(max(r["load_roll"] for r in runs)),
+                "rtf_mean": _round(np.mean([r["real_time_factor"] for r in runs])),
+            }
+        )
+    return out
+
+
+def _round(v: float | np.floating[Any]) -> float:
+    return round(float(v), 3)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the sweep and write ``OUT.json`` (rows and summary)."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("out", type=Path)
+    parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    parser.add_argument("--modules", type=int, nargs="*", default=None)
+    args = parser.parse_args(argv)
+    jobs = [(c, s) for c in CELLS for s in SEEDS if not args.modules or c[0] in args.modules]
+    jobs.sort(key=lambda job: job[0][0])  # the cheap small loops first
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    partial = args.out.with_suffix(".jsonl")
+    rows: list[dict[str, Any]] = []
+    with ProcessPoolExecutor(args.workers) as pool, partial.open("w") as log:
+        for row in pool.map(run_cell, jobs):
+            rows.append(row)
+            log.write(json.dumps(row) + "\n")
+            log.flush()
+    write(args.out, rows)
+    return 0
+
+
+def write(out: Path, rows: Sequence[dict[str, Any]]) -> None:
+    """The sweep's JSON: settings, every run's row and the per-cell summary."""
+    data = {"seconds": SECONDS, "seeds": list(SEEDS), "rows": rows, "summary": summarise(rows)}
+    out.write_text(json.dumps(data, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
