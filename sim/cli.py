@@ -42,6 +42,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "kinematics.commands",
     "sim.commands.demo",
     "sim.commands.sim",
+    "sweep.commands",
 )
 """Subcommand modules, in the order their commands appear in ``rolltrack --help``."""
 

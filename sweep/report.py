@@ -1,0 +1,330 @@
+"""``rolltrack sweep report OUT``: a sweep's results as the table its study needs, and its plot.
+
+- ``timeout-table``: the table of docs/findings.md (n, D, G, smallest T, the formula,
+  configurations, states, seconds) and a heat map over n x D (colour: seconds, text: T);
+- ``loop-verdicts``: per (n, D), how many configurations each reading settles right, by kind
+  of configuration, and the same as a verdict grid (readings x kinds);
+- ``ac-pass``: per (n, P, D, W, oriented), configurations settled and the worst settling time;
+- ``ringsize-sampling`` and ``recover``: rates pooled over seeds with Wilson 95% intervals,
+  plotted as points with their intervals;
+- ``calibrate``: cells, seconds per cell and cells per worker.
+
+Cells stopped by a limit or failed are counted under the table, with the first reason.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections import Counter, defaultdict
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from sweep.studies import READING_NAMES, Study
+
+__all__ = ["plot", "render", "wilson"]
+
+Row = dict[str, Any]
+Z95 = 1.959963984540054
+
+
+def wilson(successes: int, trials: int) -> tuple[float, float]:
+    """Wilson's 95% score interval (as `specs.ringsize_sampling.wilson`)."""
+    from specs.ringsize_sampling import wilson as score
+
+    return score(successes, trials, Z95)
+
+
+def _ok(rows: Sequence[Row]) -> list[Row]:
+    return [r for r in rows if r["status"] == "ok"]
+
+
+def _by(rows: Sequence[Row], *keys: str) -> dict[tuple[Any, ...], list[Row]]:
+    groups: dict[tuple[Any, ...], list[Row]] = defaultdict(list)
+    for row in rows:
+        groups[tuple(row.get(k) for k in keys)].append(row)
+    return dict(sorted(groups.items(), key=lambda kv: tuple(_sortable(v) for v in kv[0])))
+
+
+def _sortable(value: object) -> tuple[int, Any]:
+    if value is None:
+        return (0, 0)
+    if isinstance(value, int | float):
+        return (1, value)
+    return (2, str(value))
+
+
+def _seconds(rows: Sequence[Row]) -> float:
+    return sum(float(r.get("seconds") or 0.0) for r in rows)
+
+
+def render(study: Study, rows: Sequence[Row]) -> str:
+    """The study's table (Markdown) and a line on cells not answered."""
+    table = _TABLES[study.plot if study.name != "calibrate" else "calibrate"](study, _ok(rows))
+    return table + _unanswered(rows)
+
+
+def _unanswered(rows: Sequence[Row]) -> str:
+    counts = Counter(r["status"] for r in rows if r["status"] != "ok")
+    if not counts:
+        return ""
+    first = next(r for r in rows if r["status"] != "ok")
+    what = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
+    return f"\n\nnot answered: {what} (first: {first['key']}: {first.get('error') or '?'})"
+
+
+def _timeouts(study: Study, rows: Sequence[Row]) -> str:
+    lines = [
+        "| n | D | G | smallest T (checker) | G + (n-2)D + 1 | configurations | states | s |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for (n, d, _), (r, *_) in _by(rows, "modules", "delay", "period").items():
+        formula = str(r["formula"]) if n >= 3 else "1 (no FT&BK off a loop)"
+        lines.append(
+            f"| {n} | {d} | {r['period']} | {r['found']} | {formula} | {r['configurations']} | "
+            f"{r['states']:,} | {float(r['seconds']):.1f} |"
+        )
+    return "\n".join(lines)
+
+
+def _kinds(rows: Sequence[Row]) -> list[str]:
+    return sorted({str(r["kind"]) for r in rows})
+
+
+def _verdicts(study: Study, rows: Sequence[Row]) -> str:
+    out = []
+    for (n, d), group in _by(rows, "modules", "delay").items():
+        kinds = _kinds(group)
+        totals = Counter(str(r["kind"]) for r in group if r["reading"] == group[0]["reading"])
+        out.append(f"n = {n}, D = {d}: {sum(totals.values())} configurations checked")
+        out.append("")
+        out.append("| reading | settles right | " + " | ".join(kinds) + " | states | s |")
+        out.append("|---" * (len(kinds) + 4) + "|")
+        for reading in READING_NAMES:
+            mine = [r for r in group if r["reading"] == reading]
+            if not mine:
+                continue
+            right = Counter(str(r["kind"]) for r in mine if r["right"])
+            seen = Counter(str(r["kind"]) for r in mine)
+            cells = " | ".join(f"{right[k]}/{seen[k]}" for k in kinds)
+            states = sum(int(r["states"] or 0) for r in mine)
+            out.append(
+                f"| {READING_NAMES[reading]} | {sum(right.values())} of {len(mine)} | {cells} | "
+                f"{states:,} | {_seconds(mine):.1f} |"
+            )
+        out.append("")
+    return "\n".join(out).rstrip()
+
+
+def _ac(study: Study, rows: Sequence[Row]) -> str:
+    lines = [
+        "| n | P | D | W | oriented | configurations | settled | worst (ticks) | states | s |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    keys = ("modules", "period", "delay", "window", "oriented")
+    for (n, p, d, w, oriented), group in _by(rows, *keys).items():
+        worsts = [r["worst"] for r in group]
+        worst = "never" if any(x is None for x in worsts) else str(max(worsts))
+        lines.append(
+            f"| {n} | {p} | {d} | {w if w is not None else 'P + D'} | {oriented} | {len(group)} | "
+            f"{sum(bool(r['settled']) for r in group)} | {worst} | "
+            f"{sum(int(r['states'] or 0) for r in group):,} | {_seconds(group):.1f} |"
+        )
+    return "\n".join(lines)
+
+
+def _rates(study: Study, rows: Sequence[Row]) -> str:
+    if study.name == "ringsize-sampling":
+        lines = [
+            "| N | R | wrong runs | P(wrong) | 95% interval | mean steps | seeds | s |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for (n, ids), group in _by(rows, "modules", "ids").items():
+            runs = sum(int(r["runs"]) for r in group)
+            wrong = sum(int(r["wrong"]) for r in group)
+            lo, hi = wilson(wrong, runs)
+            steps = sum(float(r["mean_steps"]) * int(r["runs"]) for r in group) / runs
+            lines.append(
+                f"| {n} | {ids} | {wrong} / {runs} | {wrong / runs:.4f} | [{lo:.4f}, {hi:.4f}] | "
+                f"{steps:.0f} | {len(group)} | {_seconds(group):.1f} |"
+            )
+        return "\n".join(lines)
+    lines = [
+        "| modules | table | side | leader | torque | runs | stood up | rate | 95% interval "
+        "| stood at (median, range) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for key, group in _recover_groups(rows).items():
+        n, table, side, elected, torque = key
+        runs, ok = len(group), sum(bool(r["success"]) for r in group)
+        lo, hi = wilson(ok, runs)
+        stands = [float(r["time_to_stand"]) for r in group if r["success"] and r["time_to_stand"]]
+        at = (
+            f"{statistics.median(stands):.1f} s ({min(stands):.1f}-{max(stands):.1f})"
+            if stands
+            else "--"
+        )
+        lines.append(
+            f"| {n} | {table or 'default'} | {side} | {elected} | {torque or 'default'} | "
+            f"{runs} | {ok} | {ok / runs:.2f} | [{lo:.2f}, {hi:.2f}] | {at} |"
+        )
+    return "\n".join(lines)
+
+
+def _recover_groups(rows: Sequence[Row]) -> dict[tuple[Any, ...], list[Row]]:
+    marked = [{**r, "leader_kind": "elected" if r["leader"] is None else "oracle"} for r in rows]
+    return _by(marked, "modules", "table", "side", "leader_kind", "torque")
+
+
+def _calibrate(study: Study, rows: Sequence[Row]) -> str:
+    workers = Counter(str(r["worker"]) for r in rows)
+    mean = _seconds(rows) / len(rows) if rows else 0.0
+    each = ", ".join(f"{w}: {n}" for w, n in sorted(workers.items()))
+    return f"{len(rows)} cells, {mean:.3f} s per cell on its worker; cells per worker: {each}"
+
+
+_TABLES: dict[str, Callable[[Study, Sequence[Row]], str]] = {
+    "heatmap": _timeouts,
+    "verdicts": _verdicts,
+    "ac": _ac,
+    "rates": _rates,
+    "calibrate": _calibrate,
+    "none": _calibrate,
+}
+
+
+def plot(study: Study, rows: Sequence[Row], path: Path) -> Path | None:
+    """Draw the study's plot of the answered cells to ``path``; None when it has none."""
+    answered = _ok(rows)
+    if study.plot == "none" or not answered:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = _PLOTS[study.plot](plt, study, answered)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def _heatmap(plt: Any, study: Study, rows: Sequence[Row]) -> Any:
+    import numpy as np
+
+    ns = sorted({int(r["modules"]) for r in rows})
+    ds = sorted({int(r["delay"]) for r in rows})
+    grid = np.full((len(ns), len(ds)), np.nan)
+    fig, ax = plt.subplots(figsize=(1.6 + 1.3 * len(ds), 1.2 + 0.55 * len(ns)))
+    for r in rows:
+        i, j = ns.index(int(r["modules"])), ds.index(int(r["delay"]))
+        seconds = max(float(r["seconds"]), 0.01)
+        grid[i, j] = np.log10(seconds)
+        mark = "" if r["matches"] else " (!)"
+        ax.text(
+            j, i, f"T={r['found']}{mark}\n{seconds:.1f} s", ha="center", va="center", fontsize=8
+        )
+    image = ax.imshow(grid, cmap="YlOrRd", aspect="auto")
+    ax.set_xticks(range(len(ds)), [f"D={d}" for d in ds])
+    ax.set_yticks(range(len(ns)), [f"n={n}" for n in ns])
+    fig.colorbar(image, ax=ax, label="log10 seconds per cell")
+    ax.set_title("smallest timeout T (text) and cost (colour)")
+    return fig
+
+
+def _verdict_grid(plt: Any, study: Study, rows: Sequence[Row]) -> Any:
+    import numpy as np
+
+    groups = _by(rows, "modules", "delay")
+    fig, axes = plt.subplots(len(groups), 1, figsize=(9, 2.6 * len(groups)), squeeze=False)
+    for ax, ((n, d), group) in zip(axes[:, 0], groups.items(), strict=True):
+        kinds = _kinds(group)
+        readings = [x for x in READING_NAMES if any(r["reading"] == x for r in group)]
+        grid = np.full((len(readings), len(kinds)), np.nan)
+        for i, reading in enumerate(readings):
+            for j, kind in enumerate(kinds):
+                mine = [r for r in group if r["reading"] == reading and r["kind"] == kind]
+                if mine:
+                    right = sum(bool(r["right"]) for r in mine)
+                    grid[i, j] = right / len(mine)
+                    ax.text(j, i, f"{right}/{len(mine)}", ha="center", va="center", fontsize=8)
+        ax.imshow(grid, cmap="RdYlGn", vmin=0, vmax=1, aspect="auto")
+        ax.set_xticks(range(len(kinds)), [k.replace(", ", ",\n") for k in kinds], fontsize=7)
+        ax.set_yticks(range(len(readings)), readings, fontsize=8)
+        ax.set_title(f"n = {n}, D = {d}: configurations whose isInLoop settles right", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def _ac_plot(plt: Any, study: Study, rows: Sequence[Row]) -> Any:
+    keys = ("modules", "period", "delay", "window", "oriented")
+    groups = _by(rows, *keys)
+    labels, worst, notes = [], [], []
+    for (n, p, d, w, oriented), group in groups.items():
+        labels.append(f"n={n} P={p} D={d}{' W=' + str(w) if w else ''}{' or.' if oriented else ''}")
+        values = [r["worst"] for r in group]
+        worst.append(0 if any(v is None for v in values) else max(values))
+        notes.append(f"{sum(bool(r['settled']) for r in group)}/{len(group)}")
+    fig, ax = plt.subplots(figsize=(1.5 + 0.7 * len(labels), 3.5))
+    bars = ax.bar(range(len(labels)), worst, color="tab:blue")
+    for bar, note in zip(bars, notes, strict=True):
+        ax.text(
+            bar.get_x() + bar.get_width() / 2,
+            bar.get_height(),
+            note,
+            ha="center",
+            va="bottom",
+            fontsize=7,
+        )
+    ax.set_xticks(range(len(labels)), labels, rotation=60, ha="right", fontsize=7)
+    ax.set_ylabel("worst settling time (ticks)")
+    ax.set_title("AC after a link removal: settled / configurations")
+    return fig
+
+
+def _rate_plot(plt: Any, study: Study, rows: Sequence[Row]) -> Any:
+    fig, ax = plt.subplots(figsize=(7, 4))
+    if study.name == "ringsize-sampling":
+        for n, group in _by(rows, "modules").items():
+            xs, ps, los, his = [], [], [], []
+            for (ids,), mine in _by(group, "ids").items():
+                runs = sum(int(r["runs"]) for r in mine)
+                wrong = sum(int(r["wrong"]) for r in mine)
+                lo, hi = wilson(wrong, runs)
+                xs.append(ids)
+                ps.append(wrong / runs)
+                los.append(wrong / runs - lo)
+                his.append(hi - wrong / runs)
+            ax.errorbar(xs, ps, yerr=[los, his], marker="o", capsize=3, label=f"N = {n[0]}")
+        ax.set_xscale("log", base=2)
+        ax.set_xlabel("id range R")
+        ax.set_ylabel("P(final estimate wrong), 95% interval")
+        ax.legend()
+    else:
+        groups = _recover_groups(rows)
+        for i, group in enumerate(groups.values()):
+            ok = sum(bool(r["success"]) for r in group)
+            lo, hi = wilson(ok, len(group))
+            p = ok / len(group)
+            ax.errorbar(
+                [i], [p], yerr=[[p - lo], [hi - p]], marker="o", capsize=4, color="tab:green"
+            )
+        ax.set_xticks(
+            range(len(groups)),
+            [f"{k[0]} {k[1] or ''} {k[2]} {k[3]}" for k in groups],
+            rotation=45,
+            ha="right",
+            fontsize=7,
+        )
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_ylabel("stood up, 95% interval")
+    ax.set_title(study.summary, fontsize=9)
+    return fig
+
+
+_PLOTS: dict[str, Callable[[Any, Study, Sequence[Row]], Any]] = {
+    "heatmap": _heatmap,
+    "verdicts": _verdict_grid,
+    "ac": _ac_plot,
+    "rates": _rate_plot,
+}

@@ -1,0 +1,267 @@
+"""Run a sweep's cells as Dask tasks and stream each finished cell into its results file.
+
+A ``LocalCluster`` of ``workers`` processes (one thread each, on loopback, no dashboard) by
+default, or the scheduler at ``scheduler`` (its workers need rolltrack installed). Every cell is
+one task (`sweep.worker.run_cell`); cells already answered in the output are skipped. A worker
+that dies mid-cell loses only that cell: the scheduler hands it to another worker (up to
+``distributed.scheduler.allowed-failures`` times, then it is recorded ``killed``). Ctrl-C
+cancels what is still running: the file holds every cell finished so far, complete rows only
+(`sweep.store`). ``workers=0`` runs the cells one after another in this process, without Dask
+(the serial reference).
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import signal
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+from protocol.guard import interrupted
+from sweep.errors import SweepError
+from sweep.store import Store
+from sweep.sweepfile import Cell, Sweep
+from sweep.worker import run_cell
+
+__all__ = ["Progress", "Summary", "local_cluster", "run_sweep"]
+
+OnResult = Callable[[dict[str, Any]], None]
+
+
+@dataclass
+class Summary:
+    """What a run did."""
+
+    cells: int
+    skipped: int
+    ok: int = 0
+    stopped: int = 0
+    failed: int = 0
+    wall: float = 0.0
+    cell_seconds: float = 0.0
+    interrupted: bool = False
+
+    @property
+    def finished(self) -> int:
+        return self.ok + self.stopped + self.failed
+
+
+class Progress:
+    """Cells done, failed and the time left, on stderr: one rewritten line on a terminal,
+    a line every ``every`` seconds otherwise."""
+
+    def __init__(
+        self, summary: Summary, *, stream: TextIO | None = None, every: float = 30.0
+    ) -> None:
+        self.summary = summary
+        self.stream = stream if stream is not None else sys.stderr
+        self.every = every
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.start = time.perf_counter()
+        self.last = self.start
+
+    def line(self) -> str:
+        s = self.summary
+        todo = s.cells - s.skipped
+        elapsed = time.perf_counter() - self.start
+        left = todo - s.finished
+        eta = "--" if not s.finished else _clock(elapsed / s.finished * left)
+        skipped = f" ({s.skipped} done before)" if s.skipped else ""
+        stopped = f", {s.stopped} stopped" if s.stopped else ""
+        return (
+            f"sweep: {s.finished + s.skipped}/{s.cells} cells{skipped}, {s.failed} failed"
+            f"{stopped}, {_clock(elapsed)} elapsed, ETA {eta}"
+        )
+
+    def update(self, *, final: bool = False) -> None:
+        now = time.perf_counter()
+        if self.tty:
+            end = "\n" if final else ""
+            print(f"\r{self.line()}\033[K", end=end, file=self.stream, flush=True)
+        elif final or now - self.last >= self.every:
+            print(self.line(), file=self.stream, flush=True)
+        else:
+            return
+        self.last = now
+
+
+def _clock(seconds: float) -> str:
+    seconds = max(0, round(seconds))
+    h, rest = divmod(seconds, 3600)
+    m, s = divmod(rest, 60)
+    return f"{h}:{m:02d}:{s:02d}" if h else f"{m}:{s:02d}"
+
+
+def run_sweep(
+    sweep: Sweep,
+    out: Path,
+    *,
+    workers: int = 2,
+    scheduler: str | None = None,
+    client: Any = None,
+    cells: Sequence[Cell] | None = None,
+    progress: Progress | None = None,
+    stream: TextIO | None = None,
+    on_result: OnResult | None = None,
+) -> Summary:
+    """Run the cells of ``sweep`` (or ``cells`` of it) not yet answered in ``out``."""
+    store = Store.open(out, sweep)
+    limits = sweep.limits.text()
+    every = list(cells) if cells is not None else sweep.cells()
+    todo = [c for c in every if not store.done(c, limits)]
+    summary = Summary(cells=len(every), skipped=len(every) - len(todo))
+    progress = progress or Progress(summary, stream=stream)
+    progress.summary = summary
+    start = time.perf_counter()
+
+    def record(cell: Cell, result: dict[str, Any]) -> None:
+        row = store.append(cell, result)
+        status = row["status"]
+        summary.ok += status == "ok"
+        summary.stopped += status == "stopped"
+        summary.failed += status in ("error", "killed")
+        summary.cell_seconds += float(row.get("seconds") or 0.0)
+        progress.update()
+        if on_result is not None:
+            on_result(row)
+
+    try:
+        if todo and workers == 0 and client is None and scheduler is None:
+            for cell in todo:
+                record(cell, _serial(sweep, cell, limits))
+        elif todo:
+            with _client(client, scheduler, workers) as dask_client:
+                _distributed(dask_client, sweep, todo, limits, record)
+    except KeyboardInterrupt:
+        interrupted()  # further Ctrl-C are ignored while the partial report is written
+        summary.interrupted = True
+        raise
+    finally:
+        summary.wall = time.perf_counter() - start
+        progress.update(final=True)
+    return summary
+
+
+def _serial(sweep: Sweep, cell: Cell, limits: str) -> dict[str, Any]:
+    lim = sweep.limits
+    return run_cell(sweep.study.name, cell.config, lim.max_seconds, lim.max_memory, limits)
+
+
+def _distributed(
+    client: Any,
+    sweep: Sweep,
+    todo: list[Cell],
+    limits: str,
+    record: Callable[[Cell, dict[str, Any]], None],
+) -> None:
+    as_completed = _distributed_module().as_completed
+    lim = sweep.limits
+    futures = {
+        client.submit(
+            run_cell,
+            sweep.study.name,
+            cell.config,
+            lim.max_seconds,
+            lim.max_memory,
+            limits,
+            pure=False,
+            key=f"{sweep.study.name}-{i}-{time.time_ns()}",
+        ): cell
+        for i, cell in enumerate(todo)
+    }
+    # with_results: the results are fetched on the client's loop as tasks finish, not one
+    # round trip each here
+    pending = as_completed(list(futures), with_results=True, raise_errors=False)
+    try:
+        for future, value in pending:
+            cell = futures[future]
+            result = value if future.status == "finished" else _failure(value)
+            future.release()
+            record(cell, result)
+    finally:
+        unfinished = [f for f in futures if not f.done()]
+        if unfinished:
+            client.cancel(unfinished)
+
+
+def _failure(value: Any) -> dict[str, Any]:
+    killed = _distributed_module().KilledWorker
+    err = value[1] if isinstance(value, tuple) and len(value) == 3 else value
+    if isinstance(err, killed):
+        return {"status": "killed", "error": f"killed its worker every time it ran ({err})"}
+    return {"status": "error", "error": f"{type(err).__name__}: {err}"}
+
+
+@contextmanager
+def _client(client: Any, scheduler: str | None, workers: int) -> Iterator[Any]:
+    """A Dask client: the one given, one of the scheduler at ``scheduler``, or of a new
+    ``LocalCluster`` of ``workers`` processes (closed at the end)."""
+    if client is not None:
+        yield client
+        return
+    if scheduler is not None:
+        try:
+            remote = _distributed_module().Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError, ValueError) as err:
+            raise SweepError(f"--scheduler {scheduler}: no scheduler answers ({err})") from None
+        try:
+            yield remote
+        finally:
+            remote.close()
+        return
+    with local_cluster(workers) as local:
+        yield local
+
+
+@contextmanager
+def local_cluster(workers: int) -> Iterator[Any]:
+    """A client of a new ``LocalCluster``: ``workers`` processes of one thread each, on
+    loopback, no dashboard, quiet logs, started with SIGINT ignored; closed at the end."""
+    dist = _distributed_module()
+    with _workers_ignore_sigint():
+        cluster = dist.LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=":0",
+            silence_logs=logging.ERROR,
+        )
+    local = dist.Client(cluster)
+    try:
+        yield local
+    finally:
+        _quiet_close(local, cluster)
+
+
+def _distributed_module() -> Any:
+    """``distributed``, imported when a sweep first needs it (untyped: held as Any)."""
+    return importlib.import_module("distributed")
+
+
+def _quiet_close(client: Any, cluster: Any) -> None:
+    for thing in (client, cluster):
+        try:
+            thing.close()
+        except Exception:  # closing after a Ctrl-C may find the loop already gone
+            logging.getLogger("sweep").debug("closing %s failed", thing, exc_info=True)
+
+
+@contextmanager
+def _workers_ignore_sigint() -> Iterator[None]:
+    """Start the worker processes with SIGINT ignored (they inherit it): Ctrl-C at the terminal
+    reaches the whole process group, and only this process should answer it."""
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        yield
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)

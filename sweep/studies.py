@@ -1,0 +1,410 @@
+"""The studies a sweep can run, by registered name: their fields, figures and one cell's run.
+
+Each `Study` runs one cell of its grid on a worker (``run(config) -> (figures, states)``)
+and says which plot `sweep.report` draws. The typed configurations of issue 16 do not exist
+yet, so each study's fields are the parameters of the function it wraps, with the CLI's ranges:
+
+- ``timeout-table`` (a check): `specs.loop_sweeps.smallest_timeout` for one (n, D[, G]);
+- ``loop-verdicts`` (a check): what ``isInLoop`` settles to on one FRONT/BACK configuration
+  under one reading (`specs.loop_sweeps.READINGS`), as ``verdicts`` counts them;
+- ``ac-pass`` (a check): AC on one six-port configuration, a link removed
+  (`specs.loop_sweeps.ac_sweep`, one configuration per cell);
+- ``ringsize-sampling`` (an analysis): `specs.ringsize_sampling.sample_error`, seeded;
+- ``recover`` (a sim scenario): `sim.scenarios.recover.run`, as `sim.scenarios.sweep` grids it;
+- ``calibrate``: spins a core for ``seconds`` (the scheduler's overhead; failure injection).
+
+Heavy modules are imported inside the runs, on the worker.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from sweep.errors import SweepError
+from sweep.fields import Field
+
+__all__ = ["READING_NAMES", "STUDIES", "Figures", "Study", "get"]
+
+Figures = tuple[dict[str, Any], int | None]
+"""What a cell's run returns: its figures by column, and the states it explored (or None)."""
+
+Plot = Literal["heatmap", "verdicts", "rates", "ac", "none"]
+
+
+@dataclass(frozen=True)
+class Study:
+    """A registered study: what a sweep file names."""
+
+    name: str
+    kind: str
+    summary: str
+    fields: tuple[Field, ...]
+    figures: tuple[str, ...]
+    run: Callable[[Mapping[str, Any]], Figures]
+    plot: Plot
+    seeded: bool = False
+    validate: Callable[[Mapping[str, Any]], str | None] | None = None
+    """A cross-field check of one cell: the reason it is refused, or None."""
+    imports: tuple[str, ...] = ()
+    """Modules a worker imports before it times its first cell."""
+
+    def field(self, name: str) -> Field | None:
+        return next((f for f in self.fields if f.name == name), None)
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The configuration columns (the seed last, when seeded)."""
+        return tuple(f.name for f in self.fields) + (("seed",) if self.seeded else ())
+
+
+MAX_DELAY = 8
+"""The largest D a loop study takes (the findings need D <= 3; each D multiplies states)."""
+
+READING_NAMES: dict[str, str] = {
+    "paper": "paper",
+    "fresh": "paper + fresh numbers",
+    "fresh-oriented": "paper + fresh numbers + oriented types",
+    "fixed": "fixed",
+}
+"""``loop-verdicts`` readings: their sweep-file names and `specs.loop_sweeps.READINGS` keys."""
+
+
+@functools.cache
+def _front_back(n: int) -> tuple[Any, ...]:
+    from protocol.enumerate import configurations
+
+    return tuple(configurations(n, "F,B"))
+
+
+@functools.cache
+def _six_port(n: int) -> tuple[Any, ...]:
+    from protocol.enumerate import configurations
+
+    return tuple(configurations(n))
+
+
+def _timeout(c: Mapping[str, Any]) -> Figures:
+    from specs.loop_sweeps import smallest_timeout
+
+    row = smallest_timeout(c["modules"], c["delay"], c["period"])
+    figures = {
+        "period": row.period,
+        "found": row.found,
+        "formula": row.formula,
+        "matches": row.found == row.formula,
+        "configurations": row.configurations,
+    }
+    return figures, row.states
+
+
+def _verdict(c: Mapping[str, Any]) -> Figures:
+    from protocol.checker import check
+    from protocol.checker.timing import terminal_values
+    from specs.loop import flags, hormone_system, loop_properties, truth_of
+    from specs.loop_params import LoopParams, Reading, hormone
+    from specs.loop_sweeps import READINGS, kind_of
+
+    n, delay = c["modules"], c["delay"]
+    topology = _front_back(n)[c["configuration"]]
+    options = dict(READINGS[READING_NAMES[c["reading"]]])
+    oriented = bool(options.pop("oriented", False))
+    params = LoopParams.smallest(n, delay=delay)
+    system = hormone_system(
+        topology, hormone(Reading.PAPER, params, **options), delay=delay, oriented=oriented
+    )
+    result = check(system, loop_properties())
+    settles = terminal_values(result.exploration, flags)  # type: ignore[arg-type]
+    truth = truth_of(topology).in_loop
+    figures = {
+        "topology": str(topology),
+        "kind": kind_of(topology),
+        "truth": truth,
+        "settles_to": "|".join(sorted(str(v) for v in settles)),
+        "right": settles == {truth},
+    }
+    return figures, result.states
+
+
+def _ac(c: Mapping[str, Any]) -> Figures:
+    from protocol.checker import check
+    from protocol.checker.timing import settling_time
+    from specs.loop import AC_KINDS, AC_TYPES, ac_properties, ac_system
+    from specs.loop_params import Reading
+    from specs.loop_params import adaptive_communication as make_ac
+
+    topology = _six_port(c["modules"])[c["configuration"]]
+    reading = Reading.FIXED if c["oriented"] else Reading.PAPER
+    ac = make_ac(reading, period=c["period"], delay=c["delay"], window=c["window"])
+    system = ac_system(topology, ac, delay=c["delay"], changes=1 if topology.links else 0)
+    result = check(system, ac_properties(ac))
+    worst: int | None = 0
+    for name in (AC_TYPES, AC_KINDS):
+        bound = settling_time(result.exploration, name).bound  # type: ignore[arg-type]
+        worst = None if bound is None or worst is None else max(worst, bound)
+    figures = {"topology": str(topology), "settled": bool(result.ok), "worst": worst}
+    return figures, result.states
+
+
+def _ringsize(c: Mapping[str, Any]) -> Figures:
+    from specs.ringsize_sampling import sample_error
+
+    e = sample_error(c["modules"], c["ids"], runs=c["runs"], seed=c["seed"])
+    low, high = e.interval
+    figures = {
+        "wrong": e.wrong,
+        "estimate": e.estimate,
+        "low": low,
+        "high": high,
+        "mean_steps": e.mean_steps,
+    }
+    return figures, None
+
+
+def _recover(c: Mapping[str, Any]) -> Figures:
+    from sim.scenarios.recover import run
+
+    result = run(
+        modules=c["modules"],
+        table=c["table"],
+        side=c["side"],
+        leader=c["leader"],
+        seed=c["seed"],
+        torque=c["torque"],
+        one_table=c["one_table"],
+    ).to_json()
+    figures = {
+        "success": bool(result["success"]),
+        "elected": bool(result["elected"]),
+        "time_to_stand": result.get("time_to_stand"),
+        "time_to_roll": result.get("time_to_roll"),
+        "plan": result.get("table"),
+    }
+    return figures, None
+
+
+def _recover_valid(c: Mapping[str, Any]) -> str | None:
+    n = c["modules"]
+    if n % 2:
+        return f"modules must be even (a loop of SuperBot modules), got {n}"
+    if c["table"] in ("printed", "repaired") and n != 6:
+        return f"table {c['table']} is Table 3, for 6 modules; got modules {n}"
+    return None
+
+
+def _calibrate(c: Mapping[str, Any]) -> Figures:
+    from protocol.guard import checkpoint
+
+    if c["fail"]:
+        raise RuntimeError(f"calibrate cell {c['index']} fails as asked")
+    start = time.perf_counter()
+    spins = 0
+    while time.perf_counter() - start < c["seconds"]:
+        spins += 1
+        if spins % 1000 == 0:
+            checkpoint(spins, unit="spins")
+    return {"value": c["index"] * c["index"], "pid": os.getpid()}, spins
+
+
+def _n_fb(c: Mapping[str, Any]) -> int:
+    return len(_front_back(c["modules"]))
+
+
+def _n_six(c: Mapping[str, Any]) -> int:
+    return len(_six_port(c["modules"]))
+
+
+_MODULES_FB = Field(
+    "modules",
+    "int",
+    "modules of the FRONT/BACK configurations",
+    low=2,
+    high=10,
+    why="10 modules have 590 configurations; beyond, a cell takes days",
+)
+_DELAY = Field(
+    "delay",
+    "int",
+    "delivery deadline D (each hop takes 0 to D ticks)",
+    low=1,
+    high=MAX_DELAY,
+    why="the findings need D <= 3 and each D multiplies the states",
+)
+
+STUDIES: dict[str, Study] = {
+    s.name: s
+    for s in (
+        Study(
+            "timeout-table",
+            "check",
+            "the smallest timeout T with no false loop over every FRONT/BACK configuration",
+            (
+                _MODULES_FB,
+                _DELAY,
+                Field(
+                    "period",
+                    "int",
+                    "hormone period G",
+                    low=1,
+                    high=10_000,
+                    words={"smallest": None},
+                    default=None,
+                ),
+            ),
+            ("period", "found", "formula", "matches", "configurations"),
+            _timeout,
+            "heatmap",
+            imports=("specs.loop_sweeps",),
+        ),
+        Study(
+            "loop-verdicts",
+            "check",
+            "what isInLoop settles to on one FRONT/BACK configuration under one reading",
+            (
+                _MODULES_FB,
+                _DELAY,
+                Field(
+                    "reading", "choice", "paper, or the fixes added", choices=tuple(READING_NAMES)
+                ),
+                Field(
+                    "configuration",
+                    "index",
+                    "a FRONT/BACK configuration, in enumeration order",
+                    default="all",
+                    count=_n_fb,
+                ),
+            ),
+            ("topology", "kind", "truth", "settles_to", "right"),
+            _verdict,
+            "verdicts",
+            imports=("specs.loop_sweeps",),
+        ),
+        Study(
+            "ac-pass",
+            "check",
+            "AC on one six-port configuration, a link removed: settles, and within how long",
+            (
+                Field(
+                    "modules",
+                    "int",
+                    "modules",
+                    low=1,
+                    high=3,
+                    why="AC is port-separable: two modules cover every size, three are the "
+                    "brute-force check (5,050 configurations)",
+                ),
+                Field("period", "int", "AC period P", low=1, high=10_000),
+                _DELAY,
+                Field(
+                    "window",
+                    "int",
+                    "AC window W",
+                    low=1,
+                    high=10_000,
+                    words={"default": None},
+                    default=None,
+                ),
+                Field("oriented", "bool", "the orientation fix", default=False),
+                Field(
+                    "configuration",
+                    "index",
+                    "a six-port configuration, in enumeration order",
+                    default="all",
+                    count=_n_six,
+                ),
+            ),
+            ("topology", "settled", "worst"),
+            _ac,
+            "ac",
+            imports=("specs.loop_sweeps",),
+        ),
+        Study(
+            "ringsize-sampling",
+            "analysis",
+            "P(the final ring-size estimate is wrong), from seeded random runs",
+            (
+                Field("modules", "int", "ring size N", low=3, high=64),
+                Field("ids", "int", "id range R", low=2, high=4096),
+                Field(
+                    "runs",
+                    "int",
+                    "runs per cell",
+                    low=1,
+                    high=1_000_000,
+                    why="10 modules run about 60 a second",
+                ),
+            ),
+            ("wrong", "estimate", "low", "high", "mean_steps"),
+            _ringsize,
+            "rates",
+            seeded=True,
+            imports=("specs.ringsize_sampling",),
+        ),
+        Study(
+            "recover",
+            "sim scenario",
+            "a loop lying flat stood up by the module program in pybullet",
+            (
+                Field("modules", "int", "loop size (even)", low=6, high=16),
+                Field(
+                    "table",
+                    "choice",
+                    "recovery plan",
+                    choices=("printed", "repaired", "planned"),
+                    words={"default": None},
+                    default=None,
+                ),
+                Field("side", "choice", "the faces it lies on", choices=("left", "right")),
+                Field(
+                    "leader",
+                    "index",
+                    "the oracle's leader, or elected",
+                    words={"elected": None},
+                    default=None,
+                    count=lambda c: int(c["modules"]),
+                ),
+                Field(
+                    "torque",
+                    "float",
+                    "joint torque, N m",
+                    low=0.1,
+                    high=100,
+                    words={"default": None},
+                    default=None,
+                ),
+                Field("one_table", "bool", "the LEFT table from both sides", default=False),
+            ),
+            ("success", "elected", "time_to_stand", "time_to_roll", "plan"),
+            _recover,
+            "rates",
+            seeded=True,
+            validate=_recover_valid,
+            imports=("sim.scenarios.recover",),
+        ),
+        Study(
+            "calibrate",
+            "calibration",
+            "spin one core for some seconds: the scheduler's overhead per cell",
+            (
+                Field("seconds", "float", "busy seconds per cell", low=0, high=600),
+                Field("index", "int", "a cell number", low=0, high=1_000_000),
+                Field("fail", "bool", "raise instead (a failing cell)", default=False),
+            ),
+            ("value", "pid"),
+            _calibrate,
+            "none",
+        ),
+    )
+}
+"""Every study, by the name a sweep file gives."""
+
+
+def get(name: object) -> Study:
+    """The study named ``name``, or a one-line refusal listing them."""
+    if not isinstance(name, str) or name not in STUDIES:
+        raise SweepError(f"unknown study {name!r} (studies: {', '.join(STUDIES)})")
+    return STUDIES[name]

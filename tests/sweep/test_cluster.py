@@ -1,0 +1,138 @@
+"""Sweeps on a LocalCluster of two worker processes on loopback: the same answers as the
+serial run, nothing lost when a worker dies mid-cell, resuming skips what is done, and Ctrl-C
+leaves a complete file."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from sweep.runner import run_sweep
+from sweep.store import RESULTS, read_rows
+from sweep.sweepfile import parse
+
+SMALL = parse(
+    'study = "loop-verdicts"\n[grid]\nmodules = 3\ndelay = 1\nreading = "all"\n'
+    'configuration = "all"\n'
+)
+"""24 cells: the 6 FRONT/BACK configurations of 3 modules under every reading."""
+
+FIGURES = ("topology", "kind", "truth", "settles_to", "right", "states", "status")
+
+
+def _answers(out: Path) -> dict[str, tuple[Any, ...]]:
+    return {r["key"]: tuple(r[f] for f in FIGURES) for r in read_rows(out)}
+
+
+def calibrate(cells: int, seconds: float) -> str:
+    return f'study = "calibrate"\n[grid]\nseconds = {seconds}\nindex = "0..{cells - 1}"\n'
+
+
+def test_a_small_sweep_on_two_workers_gives_the_serial_answers(client: Any, tmp_path: Path) -> None:
+    serial = run_sweep(SMALL, tmp_path / "serial", workers=0)
+    spread = run_sweep(SMALL, tmp_path / "dask", client=client)
+    assert serial.ok == spread.ok == 24 and spread.failed == 0
+    assert _answers(tmp_path / "serial") == _answers(tmp_path / "dask")
+    workers = {r["worker"] for r in read_rows(tmp_path / "dask")}
+    assert len(workers) == 2  # both workers took cells
+    # the committed finding: the paper is right on the rolling loop only, the fix everywhere
+    right = {
+        reading: sum(r["right"] for r in read_rows(tmp_path / "dask") if r["reading"] == reading)
+        for reading in ("paper", "fixed")
+    }
+    assert right == {"paper": 1, "fixed": 6}
+
+
+def test_killing_a_worker_mid_cell_loses_only_that_cell_which_is_retried(
+    client: Any, tmp_path: Path
+) -> None:
+    sweep = parse(calibrate(12, 0.6))
+    pids: dict[str, int] = client.run(os.getpid)
+    killed: list[int] = []
+
+    def kill_one(row: dict[str, Any]) -> None:
+        if killed:
+            return
+        for address, keys in client.processing().items():
+            if keys and address in pids:  # a worker with a cell in hand
+                os.kill(pids[address], signal.SIGKILL)
+                killed.append(pids[address])
+                return
+
+    summary = run_sweep(sweep, tmp_path / "out", client=client, on_result=kill_one)
+    rows = read_rows(tmp_path / "out")
+    assert killed, "no worker was busy to be killed"
+    assert summary.ok == 12 and summary.failed == 0
+    assert sorted(r["index"] for r in rows) == list(range(12))
+    assert all(r["status"] == "ok" and r["value"] == r["index"] ** 2 for r in rows)
+    lines = (tmp_path / "out" / RESULTS).read_text().splitlines()
+    assert len(lines) == 1 + 12  # every cell once: the lost one was run again, elsewhere
+    client.wait_for_workers(2, timeout=60)  # the nanny restarts the killed worker
+
+
+def test_resuming_skips_the_cells_already_done(client: Any, tmp_path: Path) -> None:
+    sweep = parse(calibrate(10, 0))
+    first = run_sweep(sweep, tmp_path / "out", client=client, cells=sweep.cells()[:4])
+    assert (first.ok, first.skipped) == (4, 0)
+    path = tmp_path / "out" / RESULTS
+    with path.open("a") as f:  # a machine that died mid-write leaves half a row
+        f.write('"{""fail"":false,""index"":9')
+    again = run_sweep(sweep, tmp_path / "out", client=client)
+    assert (again.cells, again.skipped, again.ok) == (10, 4, 6)
+    assert len(path.read_text().splitlines()) == 1 + 10
+    assert run_sweep(sweep, tmp_path / "out", client=client).skipped == 10
+
+
+def test_a_failing_cell_is_recorded_and_run_again_on_resume(client: Any, tmp_path: Path) -> None:
+    sweep = parse(
+        'study = "calibrate"\n[grid]\nseconds = 0\nindex = [1, 2]\nfail = [false, true]\n'
+    )
+    summary = run_sweep(sweep, tmp_path / "out", client=client)
+    assert (summary.ok, summary.failed) == (2, 2)
+    errors = [r["error"] for r in read_rows(tmp_path / "out") if r["status"] == "error"]
+    assert errors == ["RuntimeError: calibrate cell 1 fails as asked"] * 1 + [
+        "RuntimeError: calibrate cell 2 fails as asked"
+    ]
+    assert run_sweep(sweep, tmp_path / "out", client=client).skipped == 2
+
+
+def test_a_cell_over_its_time_limit_is_stopped_not_lost(tmp_path: Path) -> None:
+    sweep = parse(calibrate(1, 30) + "[limits]\nmax_seconds = 0.3\n")
+    summary = run_sweep(sweep, tmp_path / "out", workers=0)
+    (row,) = read_rows(tmp_path / "out")
+    assert summary.stopped == 1 and row["status"] == "stopped"
+    assert "0.3 s" in row["error"] and row["seconds"] < 5
+    assert run_sweep(sweep, tmp_path / "out", workers=0).skipped == 1  # same limits: done
+
+
+@pytest.mark.slow
+def test_ctrl_c_leaves_a_complete_file_of_the_finished_cells(tmp_path: Path) -> None:
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(calibrate(40, 0.3))
+    out = tmp_path / "out"
+    rolltrack = Path(sys.executable).with_name("rolltrack")
+    words = [str(rolltrack), "sweep", "run", str(sweep), "--out", str(out), "--workers", "2"]
+    proc = subprocess.Popen(words, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    results = out / RESULTS
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline:
+        if results.exists() and len(results.read_text().splitlines()) >= 4:
+            break
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr and "rolltrack: interrupted" in stderr
+    assert "run again to resume" in stdout
+    text = results.read_text()
+    assert text.endswith("\n")
+    rows = read_rows(out)
+    assert 3 <= len(rows) < 40 and len(text.splitlines()) == 1 + len(rows)
+    assert all(r["status"] == "ok" for r in rows)

@@ -1,0 +1,126 @@
+"""Malformed sweep files are one line on stderr, exit 2, before any cell runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from sim.cli import main
+from sweep.errors import SweepError
+from sweep.sweepfile import load, parse
+
+SWEEPS = Path(__file__).resolve().parents[2] / "sweeps"
+
+GOOD = 'study = "timeout-table"\n[grid]\nmodules = [3, 4]\ndelay = 1\n'
+
+
+@pytest.mark.parametrize(
+    ("text", "says"),
+    [
+        (
+            'study = "timeout-tables"\n[grid]\nmodules = 3\ndelay = 1\n',
+            "unknown study 'timeout-tables'",
+        ),
+        ('study = "timeout-table"\n[grid]\nmodules = 3\ndelays = 1\n', "unknown field 'delays'"),
+        (
+            'study = "timeout-table"\n[grid]\nmodules = 3\ndelay = "one"\n',
+            "delay must be an integer",
+        ),
+        (
+            'study = "timeout-table"\n[grid]\nmodules = 11\ndelay = 1\n',
+            "modules must be at most 10",
+        ),
+        ('study = "timeout-table"\n[grid]\n', "grid is empty"),
+        ('study = "timeout-table"\n', "no [grid]"),
+        ('study = "timeout-table"\n[grid]\nmodules = []\ndelay = 1\n', "modules is an empty list"),
+        ('study = "timeout-table"\n[grid]\nmodules = "5..3"\ndelay = 1\n', "range '5..3' is empty"),
+        ('study = "timeout-table"\n[grid]\nmodules = 3\n', "no value for delay"),
+        (
+            'study = "timeout-table"\nseeds = [1]\n[grid]\nmodules = 3\ndelay = 1\n',
+            "takes no seeds",
+        ),
+        (
+            'study = "timeout-table"\nowner = 1\n[grid]\nmodules = 3\ndelay = 1\n',
+            "unknown key 'owner'",
+        ),
+        (GOOD + "[limits]\nmax_hours = 1\n", "unknown limit 'max_hours'"),
+        (GOOD + "[limits]\nmax_seconds = -1\n", "max_seconds must be a positive"),
+        (
+            'study = "loop-verdicts"\n[grid]\nmodules = 4\ndelay = 1\nreading = "all"\n'
+            "configuration = 14\n",
+            "configuration 14 is out of range",
+        ),
+        (
+            'study = "loop-verdicts"\n[grid]\nmodules = 4\ndelay = 1\nreading = "papr"\n',
+            "reading must be one of",
+        ),
+        ('study = "recover"\n[grid]\nmodules = 7\nside = "left"\n', "modules must be even"),
+        (
+            'study = "ac-pass"\n[grid]\nmodules = 2\nperiod = 1\ndelay = 1\noriented = 1\n',
+            "oriented must be true or false",
+        ),
+        ("study = [\n", "not valid TOML"),
+    ],
+)
+def test_a_malformed_sweep_file_is_one_line_naming_the_field_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, says: str
+) -> None:
+    sweep = tmp_path / "bad.toml"
+    sweep.write_text(text)
+    out = tmp_path / "out"
+    assert main(["sweep", "run", str(sweep), "--out", str(out), "--workers", "0"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("rolltrack: error: "), captured.err
+    assert str(sweep) in lines[0] and says in lines[0], lines[0]
+    assert not out.exists()  # refused before any work
+
+
+def test_a_missing_file_and_bad_flags_are_one_line_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    good = tmp_path / "good.toml"
+    good.write_text(GOOD)
+    for words in (
+        ["sweep", "run", str(tmp_path / "none.toml")],
+        ["sweep", "run", str(good), "--workers", "65"],
+        ["sweep", "run", str(good), "--workers", "1", "--scheduler", "tcp://127.0.0.1:1"],
+        ["sweep", "run", str(good), "--out", str(good)],
+        ["sweep", "report", str(tmp_path / "nowhere")],
+    ):
+        assert main(words) == 2, words
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("rolltrack: error: "), (words, err)
+
+
+def test_an_output_folder_of_another_study_is_refused(tmp_path: Path) -> None:
+    from sweep.store import Store
+
+    Store.open(tmp_path / "out", parse(GOOD))
+    other = parse('study = "calibrate"\n[grid]\nseconds = 0\nindex = 1\n')
+    with pytest.raises(SweepError, match="holds a sweep of study timeout-table"):
+        Store.open(tmp_path / "out", other)
+
+
+def test_every_committed_sweep_file_parses() -> None:
+    counts = {p.stem: len(load(p).cells()) for p in sorted(SWEEPS.glob("*.toml"))}
+    assert counts["timeout_table"] == 21
+    assert counts["loop_verdicts_n8"] == 2 * 4 * 158
+    assert counts["ac_pass_n3"] == 5050
+    assert counts["ringsize_sampling"] == 15
+
+
+def test_grid_words_ranges_and_seeds_expand() -> None:
+    sweep = parse(
+        'study = "recover"\nseeds = "0..1"\n[grid]\nmodules = 6\nside = "all"\n'
+        'leader = ["elected", 2]\n'
+    )
+    configs = [(c.config["side"], c.config["leader"], c.config["seed"]) for c in sweep.cells()]
+    assert configs == [
+        (side, leader, seed)
+        for side in ("left", "right")
+        for leader in (None, 2)
+        for seed in (0, 1)
+    ]
