@@ -123,6 +123,13 @@ def recovering(out: Path) -> list[Path]:
     return demo_outputs(out)
 
 
+def turning(out: Path) -> list[Path]:
+    """A 6-module loop rolls, gets TURN and twists its roll joints (section 5): GIF, track."""
+    from sim.turn_figures import demo_outputs
+
+    return demo_outputs(out)
+
+
 STEPS: dict[str, Step] = {
     "topologies": topology_counts,
     "checker": checker_examples,
@@ -132,6 +139,7 @@ STEPS: dict[str, Step] = {
     "kinematics": kinematics_figures,
     "roll": rolling,
     "recover": recovering,
+    "turn": turning,
 }
 """Demo steps in order; later layers add theirs."""
 
