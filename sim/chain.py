@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from protocol.topology import End, Port
-from sim.connectors import DockTolerance, Face, Wiring, alignment, dock, dock_if_aligned
+from sim.connectors import Alignment, DockTolerance, Face, Wiring, alignment, dock, dock_if_aligned
 from sim.layout import ModuleLayout, superbot_layout
 from sim.model import Loop, ModuleParams, SuperBotModule
 from sim.world import World
@@ -110,7 +110,10 @@ class EndSeeker:
     docked: list[tuple[float, End, End]] = field(default_factory=list)
     """Connectors made: (time, the two ends)."""
     closest: float | None = None
-    """The smallest gap between two free end faces seen before they docked, m."""
+    """The smallest gap between two free end faces seen up to their latch, m (the gap at the
+    latch, as the ends close in)."""
+    latch: Alignment | None = None
+    """How far from mating the first pair was when it latched."""
 
     def seek(self, loop: Loop, now: float) -> list[tuple[End, End]]:
         """Dock every pair of free end faces aligned within the tolerance now."""
@@ -121,7 +124,8 @@ class EndSeeker:
                 if a.module == b.module or loop.neighbour(a) or loop.neighbour(b):
                     continue
                 fa, fb = _face(loop, a), _face(loop, b)
-                gap = alignment(loop.world, fa, fb).distance
+                found = alignment(loop.world, fa, fb)
+                gap = found.distance
                 self.closest = gap if self.closest is None else min(self.closest, gap)
                 strength = loop.modules[0].params.strength
                 connector = dock_if_aligned(
@@ -130,5 +134,6 @@ class EndSeeker:
                 if connector is not None:
                     loop.wiring.add(a, b, connector)
                     self.docked.append((now, a, b))
+                    self.latch = self.latch or found
                     made.append((a, b))
         return made

@@ -123,6 +123,13 @@ def recovering(out: Path) -> list[Path]:
     return demo_outputs(out)
 
 
+def snake(out: Path) -> list[Path]:
+    """A 6-module snake on its side curls into a loop, which stands itself up and rolls: MP4."""
+    from sim.scenarios.snake import demo_outputs
+
+    return demo_outputs(out)
+
+
 def turning(out: Path) -> list[Path]:
     """A 6-module loop rolls, gets TURN and twists its roll joints (section 5): GIF, track."""
     from sim.turn_figures import demo_outputs
@@ -140,6 +147,7 @@ STEPS: dict[str, Step] = {
     "roll": rolling,
     "recover": recovering,
     "turn": turning,
+    "snake": snake,
 }
 """Demo steps in order; later layers add theirs."""
 

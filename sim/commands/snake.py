@@ -92,6 +92,6 @@ def _snake(args: argparse.Namespace) -> int:
         raise ProgramCommandError(str(err)) from None
     _print(result, args.format)
     if not result.success:
-        print("rolltrack: the snake did not close, stand up and roll", file=sys.stderr)
+        print(f"rolltrack: {result.failure()}", file=sys.stderr)
         return 1
     return 0

@@ -68,7 +68,12 @@ class SnakeResult:
     success: bool
     closed: bool
     closest_gap: float | None
-    """The smallest gap between the free end faces before they latched, m."""
+    """The gap between the free end faces when they latched (the smallest seen, if they
+    never did), m."""
+    latch_axis_deg: float | None
+    """At the latch: the normals' angle from opposite, degrees ..."""
+    latch_twist_deg: float | None
+    """... and the twist from the nearest quarter turn, degrees."""
     events: dict[str, float | None]
     """When each phase ended (`sim.scenarios.phases.PHASES`)."""
     phases: dict[str, float | None]
@@ -104,13 +109,12 @@ class SnakeResult:
         def at(t: float | None) -> str:
             return "never" if t is None else f"{t:.2f} s"
 
-        gap = self.closest_gap
         bent = f", joints bent up to {self.bend:g}°" if self.bend else ", straight"
         rows = [
             ("snake", f"{self.modules} modules on its {self.side.upper()} faces{bent}"),
             ("command", f"Curl({self.curl_into}) at power-up, ramp {self.curl_seconds:g} s"),
             ("capture", self.capture),
-            ("closest gap", "-" if gap is None else f"{gap * 1e3:.1f} mm"),
+            ("ends", self._ends()),
         ]
         for name in PHASES:
             spent = self.phases[name]
@@ -131,6 +135,25 @@ class SnakeResult:
         ]
         width = max(len(k) for k, _ in rows)
         return "\n".join(f"{k.ljust(width)}  {v}" for k, v in rows)
+
+    def _ends(self) -> str:
+        gap = "-" if self.closest_gap is None else f"{self.closest_gap * 1e3:.1f} mm"
+        if self.latch_axis_deg is None or self.latch_twist_deg is None:
+            return f"never latched (closest {gap})"
+        return (
+            f"latched {gap} apart, normals {self.latch_axis_deg:.1f}° and twist "
+            f"{self.latch_twist_deg:.1f}° off"
+        )
+
+    def failure(self) -> str:
+        """Why the run failed, in one line ('' if it succeeded)."""
+        if self.success:
+            return ""
+        if not self.closed:
+            return f"the snake's ends never came within the capture range ({self._ends()})"
+        if self.events["recover"] is None:
+            return "the loop closed but did not stand up within the bound"
+        return "the loop stood but did not roll a module length within the bound"
 
 
 def start_pose(modules: int, bend: float, seed: int) -> list[Angles]:
@@ -229,6 +252,8 @@ def run(
             success=success and tilt <= 45.0,
             closed=bool(seeker.docked),
             closest_gap=seeker.closest,
+            latch_axis_deg=None if seeker.latch is None else seeker.latch.axis_deg,
+            latch_twist_deg=None if seeker.latch is None else seeker.latch.rotation_deg,
             events=dict(zip(PHASES, events, strict=True)),
             phases=durations(events),
             time_to_roll=watch.rolled,

@@ -14,6 +14,7 @@ from sim.cli import main
 from sim.commands.snake import MAX_BEND as COMMAND_MAX_BEND
 from sim.scenarios.phases import PHASES, durations
 from sim.scenarios.snake import MAX_BEND, run
+from sim.scenarios.snake_sweep import grid, snake_sweep, summarise
 
 pytestmark = pytest.mark.sim
 
@@ -102,3 +103,60 @@ def test_bad_input_is_one_line_and_exit_2(
 
 def test_the_command_refuses_the_bend_the_scenario_refuses() -> None:
     assert COMMAND_MAX_BEND == MAX_BEND
+
+
+def test_the_curl_is_the_idle_behaviour_of_a_commanded_module_and_needs_no_ids() -> None:
+    from protocol.modes import Mode, Remote
+    from sim.bridge import Bridge
+    from sim.chain import STRAIGHT
+    from sim.curl import Curl, CurlHost
+    from sim.scenarios.program import program_setup
+
+    stack = program_setup(6).stack
+    bridge: Bridge[object] = Bridge(stack, 6, neighbour=lambda end: None)
+    bridge.start(0.0)
+    host = CurlHost(stack, [STRAIGHT] * 6, gait=None, duration=0.5, seconds=2.0)
+    vectors = [(0.0, 9.81, 0.0)] * 6
+    host.control(0.0, bridge, vectors)
+    assert all(host.command(i, Curl(6), 0.0) for i in range(6))
+    assert not host.command(0, Remote.TURN, 0.0)  # a program command is not the host's
+    halfway = host.control(1.0, bridge, vectors)
+    assert halfway == [(15.0, 90.0, 15.0)] * 6  # every module the same: no ids
+    done = host.control(2.5, bridge, vectors)
+    assert done == [(30.0, 90.0, 30.0)] * 6 and all(t == 2.5 for t in host.curled)
+    host.modes[0] = Mode.RECOVERY  # in a loop the program has the joints: no curl
+    assert not host.command(0, Curl(6), 3.0)
+
+
+@pytest.mark.long
+def test_six_module_snakes_close_stand_and_roll_from_either_side_straight_or_bent() -> None:
+    rows = snake_sweep(grid(6, sides=("left", "right"), bends=(0.0, 15.0), seeds=(0, 1, 2)))
+    found = summarise(rows)
+    assert found["successes"] == found["runs"] == 12
+    assert all(r["docks"] == 1 and r["sizes"] == [6] * 6 for r in rows)
+    curl = found["phases"]["curl"]
+    assert curl is not None and CURL_DONE[0] <= curl[1] and curl[2] <= CURL_DONE[1]
+
+
+@pytest.mark.long
+@pytest.mark.parametrize(("modules", "torque"), [(8, 8.2), (10, 12.2)])
+def test_at_their_plan_s_torque_eight_and_ten_module_snakes_stall_before_their_ends_meet(
+    modules: int, torque: float
+) -> None:
+    r = run(modules=modules, seconds=5.0)
+    assert r.torque == torque and not r.closed
+    assert set(r.final_modes) == {"IDLE"}
+
+
+@pytest.mark.long
+def test_with_16_n_m_joints_a_ten_module_snake_closes_stands_and_rolls() -> None:
+    r = run(modules=10, torque=16.0)
+    assert r.success and r.docks == 1 and r.sizes == (10,) * 10
+    assert r.events["elect"] is not None and r.events["elect"] < 8.0
+
+
+@pytest.mark.long
+def test_with_10_n_m_joints_an_eight_module_snake_closes_but_its_plan_does_not_stand_it() -> None:
+    r = run(modules=8, torque=10.0)
+    assert r.closed and r.sizes == (8,) * 8 and r.leader is not None
+    assert not r.success and r.events["recover"] is None and r.final_tilt > 70.0
