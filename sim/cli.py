@@ -39,6 +39,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "protocol.commands.topologies",
     "specs.commands",
     "specs.analyze",
+    "specs.export_cli",
     "kinematics.commands",
     "sim.commands.demo",
     "sim.commands.sim",

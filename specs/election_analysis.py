@@ -29,6 +29,7 @@ from typing import Any
 
 from protocol.automaton import Receive
 from protocol.checker import Bounds, Symmetry, explore
+from protocol.checker.bfs import Exploration
 from protocol.checker.markov import Chain, chain_of, expected_reward, fair_avoidance, probability
 from protocol.checker.model import Action
 from protocol.checker.reduce import Scheduled
@@ -41,6 +42,7 @@ from specs.election import LIVE, elected, election_system, max_round
 __all__ = [
     "ElectionAnalysis",
     "analyse_election",
+    "election_chain",
     "round_reward",
     "rounds_closed_form",
     "within_closed_form",
@@ -137,12 +139,16 @@ def analyse_election(
     ``scheduled`` (default: on FIFO links) analyses one scheduler only; see the module doc.
     """
     k = ids if ids is not None else n
-    one = order is Order.FIFO if scheduled is None else scheduled
-    system = election_system(n, ids=k, rounds=rounds, order=order, count_rounds=True)
-    model = Scheduled(system) if one else system
-    sym = Symmetry(system) if symmetry else None
-    exp = explore(model, symmetry=sym, edges=False, bounds=Bounds(max_states=max_states))
-    chain = chain_of(exp)
+    chain, exp, one = election_chain(
+        n,
+        k,
+        rounds=rounds,
+        order=order,
+        symmetry=symmetry,
+        scheduled=scheduled,
+        max_states=max_states,
+    )
+    sym = chain.symmetry
     start = time.perf_counter()
     target = chain.states_where(elected)
     paid = rewards_of(chain, round_reward)
@@ -168,6 +174,26 @@ def analyse_election(
     result.min_probability = Fraction(1) if one else probability(chain, target, objective="min")
     result.solve_seconds = time.perf_counter() - start
     return result
+
+
+def election_chain(
+    n: int,
+    ids: int,
+    *,
+    rounds: Rounds = Rounds.NUMBERS,
+    order: Order = Order.FIFO,
+    symmetry: bool = True,
+    scheduled: bool | None = None,
+    max_states: int | None = None,
+) -> tuple[Chain, Exploration, bool]:
+    """The explored election as a Markov chain (one scheduler) or MDP, and whether it is one
+    scheduler's (see `analyse_election`); `specs.export` writes it for other tools."""
+    one = order is Order.FIFO if scheduled is None else scheduled
+    system = election_system(n, ids=ids, rounds=rounds, order=order, count_rounds=True)
+    model = Scheduled(system) if one else system
+    sym = Symmetry(system) if symmetry else None
+    exp = explore(model, symmetry=sym, edges=False, bounds=Bounds(max_states=max_states))
+    return chain_of(exp), exp, one
 
 
 def _expected(chain: Chain, target: frozenset[int], paid: Paid, one: bool) -> tuple[Number, Number]:

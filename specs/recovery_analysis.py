@@ -28,7 +28,7 @@ from typing import Any
 
 from protocol.automaton import Automaton, Event, Outcome, Outcomes, Receive
 from protocol.checker import Bounds, explore
-from protocol.checker.markov import chain_of, expected_reward, probability
+from protocol.checker.markov import Chain, chain_of, expected_reward, probability
 from protocol.checker.model import Action
 from protocol.checker.timing import Settling, settling_time
 from protocol.recovery import Advance, RecoveryState
@@ -42,6 +42,8 @@ __all__ = [
     "RecoveryTime",
     "every_module_ended",
     "expected_ticks",
+    "lossy_recovery_chain",
+    "recovery_tick",
     "worst_formula",
     "worst_ticks",
 ]
@@ -189,6 +191,45 @@ def expected_ticks(
     exact: bool = False,
 ) -> RecoveryTime:
     """Expected ticks to the end of recovery when each message is lost with ``loss``."""
+    chain = lossy_recovery_chain(
+        n,
+        reading,
+        advance,
+        steps=steps,
+        delay=delay,
+        loss=loss,
+        settle=settle,
+        retransmit=retransmit,
+        max_states=max_states,
+    )
+    target = chain.states_where(every_module_ended)
+    completes = probability(chain, target, objective="min", exact=exact)
+    if (completes != 1) if exact else completes < 1 - 1e-9:
+        return RecoveryTime(chain.states, completes, None, None)
+    worst = expected_reward(chain, target, recovery_tick, objective="max", exact=exact)
+    best = expected_reward(chain, target, recovery_tick, objective="min", exact=exact)
+    return RecoveryTime(chain.states, completes, worst, best)
+
+
+def recovery_tick(view: View, action: Action) -> int:
+    """The reward counting ticks: 1 for a tick, 0 for a delivery."""
+    return 1 if action.kind == "tick" else 0
+
+
+def lossy_recovery_chain(
+    n: int,
+    reading: str,
+    advance: Advance,
+    *,
+    steps: int,
+    delay: int,
+    loss: Fraction,
+    settle: int = 1,
+    retransmit: int | None = None,
+    max_states: int = 1_000_000,
+) -> Chain:
+    """The recovery of ``reading`` with each message lost with ``loss``, as an MDP (the
+    scheduler picks delivery times); its target is `every_module_ended`."""
     recovery = _automaton(
         n,
         reading,
@@ -205,18 +246,7 @@ def expected_ticks(
     exp = explore(system, bounds=Bounds(max_states=max_states))
     if not exp.complete:
         raise SpecError(f"the lossy recovery model outgrew {max_states:,} states")
-    chain = chain_of(exp)
-    target = chain.states_where(every_module_ended)
-    completes = probability(chain, target, objective="min", exact=exact)
-    if (completes != 1) if exact else completes < 1 - 1e-9:
-        return RecoveryTime(len(exp.graph), completes, None, None)
-
-    def tick(view: View, action: Action) -> int:
-        return 1 if action.kind == "tick" else 0
-
-    worst = expected_reward(chain, target, tick, objective="max", exact=exact)
-    best = expected_reward(chain, target, tick, objective="min", exact=exact)
-    return RecoveryTime(len(exp.graph), completes, worst, best)
+    return chain_of(exp)
 
 
 # -- rolltrack analyze recovery --------------------------------------------------------------------

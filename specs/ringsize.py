@@ -25,6 +25,7 @@ from typing import Any
 
 from protocol.automaton import Stack, Tagged
 from protocol.checker import Bounds, Symmetry, check, explore
+from protocol.checker.bfs import Exploration
 from protocol.checker.markov import Chain, chain_of, probability
 from protocol.checker.model import Action
 from protocol.checker.properties import Property, always, eventually, sometimes
@@ -44,6 +45,7 @@ __all__ = [
     "composed_system",
     "quiet_properties",
     "quiet_system",
+    "ringsize_chain",
     "ringsize_error",
     "ringsize_properties",
     "ringsize_system",
@@ -168,6 +170,27 @@ def ringsize_error(
     max_states: int | None = None,
 ) -> ErrorProbability:
     """The exact probability that the ring-size algorithm ends with a wrong estimate."""
+    chain, exp, one = ringsize_chain(
+        n, ids, order=order, one_scheduler=one_scheduler, max_states=max_states
+    )
+    wrong = chain.states_where(wrong_final_estimate(n))
+    # Estimates and hop counts only grow: the graph is acyclic, and P(reach) is one backward
+    # pass (reward-bounded reachability with no reward at all).
+    (low,) = reward_bounded(chain, wrong, _free, 0, objective="min")
+    (high,) = (low,) if one else reward_bounded(chain, wrong, _free, 0, objective="max")
+    return ErrorProbability(n, ids, low, high, len(exp.graph), exp.seconds)
+
+
+def ringsize_chain(
+    n: int,
+    ids: int,
+    *,
+    order: Order = Order.FIFO,
+    one_scheduler: bool | None = None,
+    max_states: int | None = None,
+) -> tuple[Chain, Exploration, bool]:
+    """The explored ring size under rotations, one scheduler's chain on FIFO links (every
+    scheduler gives the same error there) or the MDP; and whether it is one scheduler's."""
     system = ringsize_system(n, ids, order=order)
     one = order is Order.FIFO if one_scheduler is None else one_scheduler
     exp = explore(
@@ -176,13 +199,7 @@ def ringsize_error(
         edges=False,
         bounds=Bounds(max_states=max_states),
     )
-    chain = chain_of(exp)
-    wrong = chain.states_where(wrong_final_estimate(n))
-    # Estimates and hop counts only grow: the graph is acyclic, and P(reach) is one backward
-    # pass (reward-bounded reachability with no reward at all).
-    (low,) = reward_bounded(chain, wrong, _free, 0, objective="min")
-    (high,) = (low,) if one else reward_bounded(chain, wrong, _free, 0, objective="max")
-    return ErrorProbability(n, ids, low, high, len(exp.graph), exp.seconds)
+    return chain_of(exp), exp, one
 
 
 def _free(view: View, action: Action) -> int:
