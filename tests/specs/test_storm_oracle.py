@@ -135,3 +135,12 @@ def test_the_cli_exports_checks_with_storm_and_writes_prism_files(tmp_path: Path
         "ringsize.sta",
         "ringsize.tra",
     ]
+
+
+@pytest.mark.long
+def test_our_exact_engine_gets_13_9_and_133_78_too() -> None:
+    # minutes: exact policy iteration on the 6,308-state MDP (Storm: about a second)
+    study = election(3, 3, links="unordered", within=1, exact=True)
+    ours = {q.name: q.ours for q in study.queries}
+    assert ours["expected rounds (min)"] == Fraction(13, 9)
+    assert ours["expected rounds (max)"] == Fraction(133, 78)
