@@ -199,6 +199,11 @@ class Automaton(abc.ABC, Generic[S]):
 
     name: str = "automaton"
 
+    sends_on: frozenset[Port] | None = None
+    """The ports this automaton may ever send on (None: any). A declaration, checked by
+    `protocol.system.System` on every step it memoises; partial-order reduction
+    (`protocol.checker.por`) uses it to know which channels can never fill."""
+
     @abc.abstractmethod
     def initial(self) -> S:
         """The state before `Start`; the same for every module (modules are anonymous)."""

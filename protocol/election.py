@@ -152,6 +152,7 @@ class Election(Automaton[ElectionState]):
     """
 
     name = "election"
+    sends_on = frozenset({Port.BACK})  # messages go round the ring one way
 
     def __init__(
         self,

@@ -194,6 +194,8 @@ class Hormone(Automaton[HormoneState]):
         self.period, self.timeout, self.numbers = period, timeout, numbers
         self.memory, self.fresh, self.clear_off_loop = memory, fresh, clear_off_loop
         self.forward, self.reset, self.source = forward, reset, source
+        if forward not in (Forward.ARRIVAL, Forward.OPPOSITE):
+            self.sends_on = frozenset({Port.BACK})
 
     def initial(self) -> HormoneState:
         return HormoneState(ConnectionType.NONE, False, self.timeout, 0)

@@ -216,6 +216,7 @@ class Recovery(Automaton[RecoveryState]):
     """
 
     name = "recovery"
+    sends_on = frozenset({Port.BACK})  # messages go round the ring one way
 
     def __init__(
         self,

@@ -97,6 +97,7 @@ class RingSize(Automaton[SizeState]):
     """
 
     name = "ringsize"
+    sends_on = frozenset({Port.BACK})  # messages go round the ring one way
 
     def __init__(self, *, ids: int, quiet: int | None = None) -> None:
         if ids < 1:

@@ -30,14 +30,22 @@ from fractions import Fraction
 from typing import Any, NamedTuple
 
 from protocol import narration
-from protocol.automaton import Automaton, Effect, Outcome, Send, check_outcomes
+from protocol.automaton import (
+    Automaton,
+    AutomatonError,
+    Effect,
+    Outcome,
+    Send,
+    check_outcomes,
+)
 from protocol.automaton import Command as CommandEvent
 from protocol.automaton import Receive as ReceiveEvent
 from protocol.automaton import Sense as SenseEvent
 from protocol.automaton import Start as StartEvent
 from protocol.automaton import Tick as TickEvent
 from protocol.automaton import Update as UpdateEvent
-from protocol.checker.model import OVERFLOW, Action, Branches, Key, Successors
+from protocol.checker.model import OVERFLOW, Action, ActionKind, Branches, Key, Successors
+from protocol.checker.por import Vocabulary, system_vocabulary
 from protocol.narration import Footprint
 from protocol.network import Environment, Network, NetworkError, Order, Overflow, Startup
 from protocol.slots import (
@@ -236,6 +244,15 @@ class System:
             event = self._event(kind, arg)
             outcomes = self.automaton.step(state, event)
             check_outcomes(outcomes, where=f"{self.automaton.name}.step(..., {event!r})")
+        declared = self.automaton.sends_on
+        if declared is not None:
+            for o in outcomes:
+                for e in o.effects:
+                    if isinstance(e, Send) and e.port not in declared:
+                        raise AutomatonError(
+                            f"{self.automaton.name} sends on {e.port} but declares "
+                            f"sends_on={sorted(p.name for p in declared)}"
+                        )
         found = tuple(
             StepOut(
                 Fraction(o.probability),
@@ -449,6 +466,102 @@ class System:
             self._environment_actions(vec, out)
         return out
 
+    # -- actions and their effects, one at a time (for partial-order reduction) ----------------
+    def actions(self, key: Key) -> list[Action]:
+        """The actions enabled in ``key``, in the order `successors` lists them.
+
+        ``[(a, self.next(key, a)) for a in self.actions(key)] == self.successors(key)``; a
+        subclass that changes `successors` gets both from it (correct, not faster).
+        """
+        if not self._plain():
+            return [a for a, _ in self.successors(key)]
+        return self._plain_actions(self.decode(key))
+
+    def next(self, key: Key, action: Action) -> Branches:
+        """The distribution over next keys of one enabled ``action`` in ``key``."""
+        if not self._plain():
+            for a, branches in self.successors(key):
+                if a == action:
+                    return branches
+            raise ValueError(f"{action} is not enabled in {self.describe_state(key)}")
+        return self._plain_next(self.decode(key), action)
+
+    def _plain(self) -> bool:
+        """Whether `successors` is this class's own composition of System's pieces."""
+        return type(self).successors is System.successors
+
+    def _plain_actions(self, vec: list[int]) -> list[Action]:
+        out: list[Action] = []
+        net, n = self.network, self.n
+        for ch in range(self.channels):
+            cid = vec[n + ch]
+            if cid == EMPTY:
+                continue
+            content = self.contents.values[cid]
+            indices = [0] if net.order is Order.FIFO else _first_indices(content)
+            out += [Action(ActionKind.DELIVER, ch, idx) for idx in indices]
+            if net.lossy:
+                out += [Action(ActionKind.DROP, ch, idx) for idx in indices]
+            if net.duplicating and net.capacity is not None and len(content) < net.capacity:
+                out += [Action(ActionKind.DUP, ch, idx) for idx in indices]
+        live = [m for m in range(n) if vec[m] > NOT_STARTED_ID]
+        if self.ticks and not net.timed:
+            out += [self._tick_action[m] for m in live]
+        elif self.ticks and all(
+            vec[n + ch] == EMPTY or self._age(vec[n + ch]) >= 0 for ch in range(self.channels)
+        ):
+            out.append(Action(ActionKind.TICK))
+        if self.startup is Startup.INTERLEAVED:
+            out += [Action(ActionKind.START, m) for m in range(n) if vec[m] == NOT_STARTED_ID]
+        if not self.environment.quiet:
+            out += self._environment_enabled(vec, live)
+        return out
+
+    def _environment_enabled(self, vec: list[int], live: list[int]) -> list[Action]:
+        env, b = self.environment, self._budget_slot
+        changes, crashes, senses, commands = vec[b : b + 4]
+        out: list[Action] = []
+        if changes:
+            mask = self._mask(vec)
+            used = {e for i, lk in enumerate(self.links) if mask >> i & 1 for e in lk.ends}
+            out += [
+                Action(ActionKind.ATTACH, i)
+                for i in self._attachable
+                if not mask >> i & 1 and not set(self.links[i].ends) & used
+            ]
+            out += [Action(ActionKind.DETACH, i) for i in self._detachable if mask >> i & 1]
+        if crashes:
+            out += [Action(ActionKind.CRASH, m) for m in env.crash if vec[m] != CRASHED_ID]
+        if env.restarts:
+            out += [Action(ActionKind.RESTART, m) for m in range(self.n) if vec[m] == CRASHED_ID]
+        if senses:
+            out += [Action(ActionKind.SENSE, m, r) for r in range(len(env.readings)) for m in live]
+        for c in range(len(env.commands)) if commands else ():
+            targets = [-1] if env.broadcast else live
+            out += [Action(ActionKind.COMMAND, m, c) for m in targets]
+        return out
+
+    def _plain_next(self, vec: list[int], action: Action) -> Branches:
+        kind, a, b = action
+        if kind == ActionKind.DELIVER:
+            return self._deliver(vec, a, b)
+        if kind == ActionKind.TICK and a >= 0:
+            sensed = None if self._sensor is None else vec[self._sensor]
+            return _merge(self, self._apply(_ONE, vec, a, TICK, sensed))
+        if kind == ActionKind.START:
+            return _merge(self, self._apply(_ONE, vec, a, START, None, fresh=True))
+        out: list[tuple[Action, Branches]] = []
+        if kind in (ActionKind.DROP, ActionKind.DUP):
+            self._channel_actions(vec, out)
+        elif kind == ActionKind.TICK:
+            self._tick_actions(vec, out)
+        else:
+            self._environment_actions(vec, out)
+        for found, branches in out:
+            if found == action:
+                return branches
+        raise ValueError(f"{action} is not enabled in {self.describe_state(self.encode(vec))}")
+
     def _channel_actions(self, vec: list[int], out: list[tuple[Action, Branches]]) -> None:
         net = self.network
         for ch in range(self.channels):
@@ -581,6 +694,12 @@ class System:
         w[self.n + 2 * link] = w[self.n + 2 * link + 1] = EMPTY  # in-flight messages are lost
         w[self._budget_slot] -= 1
         return w
+
+    def por_vocabulary(self) -> Vocabulary:
+        """Every transition with its footprint, for partial-order reduction
+        (`protocol.checker.por.system_vocabulary`). A subclass that changes `successors`
+        must define its own (the reduction refuses a model that does not)."""
+        return system_vocabulary(self)
 
     def footprint(self, key: Key, action: Action) -> Footprint:
         """What ``action`` reads and writes (see `protocol.narration.footprint`)."""

@@ -28,7 +28,7 @@ import argparse
 from collections.abc import Callable
 from typing import Any
 
-from protocol.checker.properties import Property, always, deadlock, eventually, sometimes
+from protocol.checker.properties import Property, Reads, always, deadlock, eventually, sometimes
 from protocol.checker.reduce import Abstracted
 from protocol.election import Election, ElectionMsg, ElectionState, Rounds, Status
 from protocol.network import Network, Order, Startup
@@ -90,27 +90,65 @@ def _live_rounds_adjacent(view: View) -> bool:
     return not rounds or max(rounds) - min(rounds) <= 1
 
 
+def _is_leader(state: Any) -> bool:
+    return isinstance(state, ElectionState) and state.is_leader
+
+
+def _not_passive(state: Any) -> bool:
+    return not isinstance(state, ElectionState) or state.status is not Status.PASSIVE
+
+
+def _live_round(state: Any) -> Any:
+    """What the round property reads of a module: the round of a live module."""
+    return state.round if isinstance(state, ElectionState) and state.status in LIVE else None
+
+
+def _clash_bit(msg: Any) -> Any:
+    return True if isinstance(msg, ElectionMsg) and msg.clash else None
+
+
+LEADER_READS = Reads(modules=_is_leader)
+"""What the leader properties read of a state (for `protocol.checker.por`)."""
+
+
 def election_properties() -> list[Property]:
     """The named properties of the election (the same list for every ring size)."""
     return [
-        always("at most one leader", lambda v: leaders(v) <= 1, "never two modules LEADER"),
+        always(
+            "at most one leader",
+            lambda v: leaders(v) <= 1,
+            "never two modules LEADER",
+            reads=LEADER_READS,
+        ),
         always(
             "a candidate remains",
             _candidate,
             "some module is still active or the leader (else nobody can ever be elected)",
+            reads=Reads(modules=_not_passive),
         ),
         always(
             "live rounds differ by at most one",
             _live_rounds_adjacent,
             "what makes the relative-round abstraction finite",
+            reads=Reads(modules=_live_round),
         ),
         deadlock(
             "ends with one leader who knows it",
             settled,
             "a state without successors has one LEADER and every other module passive",
         ),
-        sometimes("a clash is detected", _clash_seen, "non-vacuity: equal ids do happen"),
-        sometimes("a leader is elected", elected, "non-vacuity: some run elects a leader"),
+        sometimes(
+            "a clash is detected",
+            _clash_seen,
+            "non-vacuity: equal ids do happen",
+            reads=Reads(messages=_clash_bit),
+        ),
+        sometimes(
+            "a leader is elected",
+            elected,
+            "non-vacuity: some run elects a leader",
+            reads=LEADER_READS,
+        ),
         eventually(
             "a leader is eventually elected (adversarial draws)",
             elected,

@@ -32,6 +32,7 @@ from typing import Any
 from protocol.ac import ACState, AdaptiveCommunication
 from protocol.automaton import Automaton, Send, Stack, Update
 from protocol.checker.model import Action, Branches, Key, Successors
+from protocol.checker.por import Vocabulary, system_vocabulary
 from protocol.checker.properties import Property, always, sometimes, stabilises
 from protocol.groundtruth import (
     ConnectionType,
@@ -176,6 +177,11 @@ class OracleSystem(System):
             else:
                 out.append((action, branches))
         return out
+
+    def por_vocabulary(self) -> Vocabulary:
+        """`System`'s: the oracle speaks only on attach, detach (which touch everything) and
+        restart (whose footprint reads the links)."""
+        return system_vocabulary(self)
 
     def _touched(self, action: Action) -> tuple[int, ...]:
         if action.kind == "restart":

@@ -35,7 +35,8 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Any
 
-from protocol.checker.model import OVERFLOW, Action, Branches, Key, Successors
+from protocol.checker.model import OVERFLOW, Action, ActionKind, Branches, Key, Successors
+from protocol.checker.por import Vocabulary, everything, send_tokens, system_vocabulary
 from protocol.controller import LEADER_ORACLE, SIZE_ORACLE, TYPE_ORACLE, ControllerConfig
 from protocol.controller import Source as LayerSource
 from protocol.election import Status
@@ -369,6 +370,43 @@ class WorldSystem(System):
         return found
 
     # -- for the checker ------------------------------------------------------------------------
+    def por_vocabulary(self) -> Vocabulary:
+        """`System`'s transitions (a tick reads the pose) and the world's own.
+
+        A loop that stands up by itself (``stands``) is judged after every step on the whole
+        state, and the windows read whole states: with any of them no two transitions are
+        independent (everything is expanded, soundly).
+        """
+        vocab = system_vocabulary(self)
+        world = {i: ("w", i) for i in range(6)}
+
+        def tokens(*slots: int) -> frozenset[tuple[str, int]]:
+            return frozenset(world[i] for i in slots)
+
+        pose = tokens(_POSE)
+        for side in range(len(list(Side))):
+            vocab.add((ActionKind.FALL, side), frozenset(), tokens(_POSE, _FALLS), pose)
+        vocab.add((ActionKind.TIP, -1), frozenset(), tokens(_POSE, _TIPS), pose)
+        vocab.add((ActionKind.LAND, -1), frozenset(), pose, pose)
+        for c in range(self.channels):
+            chan = frozenset({("h", c), ("t", c)})
+            vocab.add((ActionKind.LOSE, c), frozenset(), chan | tokens(_LOSSES), chan)
+            vocab.add((ActionKind.DUPLICATE, c), frozenset(), chan | tokens(_DUPLICATES), chan)
+        for m in self.world.reboot:
+            # A reboot is a restart (module m, its sends, the links its oracles read).
+            sends = send_tokens(self, m)
+            mine = frozenset({("m", m)})
+            vocab.add(
+                (ActionKind.REBOOT, m),
+                frozenset({("mask", 0)}),
+                mine | sends | tokens(_REBOOTS),
+                mine | tokens(_REBOOTS),
+            )
+        windows = (self.stands, self.fault_window, self.fall_window)
+        if any(w is not None for w in windows):
+            return everything(vocab)
+        return vocab
+
     def module_label(self, module: int) -> Hashable:
         named = any(not o.anonymous for o in self.oracles)
         return (module if named else None, module in self.world.reboot)

@@ -25,6 +25,7 @@ from collections.abc import Callable, Sequence
 from protocol.checker.bfs import Bounds, Discovery, Exploration, Result, explore, peak_rss_mb
 from protocol.checker.liveness import check_liveness
 from protocol.checker.model import OVERFLOW, Action, Model
+from protocol.checker.por import PartialOrder, ReductionError
 from protocol.checker.properties import (
     Kind,
     Property,
@@ -46,7 +47,9 @@ __all__ = [
     "Exploration",
     "Kind",
     "Model",
+    "PartialOrder",
     "Property",
+    "ReductionError",
     "Result",
     "Symmetry",
     "SymmetryError",
@@ -70,6 +73,7 @@ def check(
     symmetry: bool | Symmetry = False,
     edges: bool | None = None,
     progress: Callable[[int, int], None] | None = None,
+    reduction: str | PartialOrder | None = None,
 ) -> Result:
     """Explore ``model`` and decide every property; see `Result` for what comes back.
 
@@ -79,7 +83,20 @@ def check(
     ``symmetry=True`` reduces by the automorphism group computed for a
     `protocol.system.System`; a `Symmetry` may be passed instead. Properties are tested for
     symmetry on the states visited, and a `SymmetryError` is raised if one breaks it.
+
+    ``reduction="por"`` explores through ample sets (`protocol.checker.por`): safety only
+    (a `ReductionError` for a liveness property), every verdict kept, traces real but
+    possibly longer than the shortest; a `PartialOrder` may be passed instead.
     """
+    por: PartialOrder | None
+    if reduction is None or reduction == "none":
+        por = None
+    elif isinstance(reduction, PartialOrder):
+        por = reduction
+    elif reduction == "por":
+        por = PartialOrder(model, properties)
+    else:
+        raise ReductionError(f"unknown reduction {reduction!r} (none, por)")
     sym: Symmetry | None
     if isinstance(symmetry, Symmetry):
         sym = symmetry
@@ -99,6 +116,7 @@ def check(
             symmetry=sym,
             edges=edges,
             progress=progress,
+            reduction=por,
         )
     except Interrupted as stop:
         partial = stop.partial

@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from protocol.checker.graph import StateGraph
-from protocol.checker.model import OVERFLOW, Key, Model
+from protocol.checker.model import OVERFLOW, Key, Model, Successors
+from protocol.checker.por import PartialOrder
 from protocol.checker.properties import Kind, Property
 from protocol.checker.symmetry import Symmetry, SymmetryError
 from protocol.checker.trace import Trace, trace_to
@@ -69,6 +70,7 @@ class Exploration:
     discoveries: dict[str, Discovery] = field(default_factory=dict)
     labels: dict[str, bytearray] = field(default_factory=dict)
     terminal: list[int] = field(default_factory=list)
+    reduction: PartialOrder | None = None
 
 
 @dataclass
@@ -139,8 +141,14 @@ def explore(
     symmetry: Symmetry | None = None,
     edges: bool | None = None,
     progress: Callable[[int, int], None] | None = None,
+    reduction: PartialOrder | None = None,
 ) -> Exploration:
     """Breadth-first search of ``model``; safety properties are decided on the way.
+
+    With ``reduction`` (a `protocol.checker.por.PartialOrder` of ``model``), states are
+    expanded through its ample sets under the BFS cycle proviso: an ample set is taken only
+    if none of its next states is the state itself or one found before it (numbered no
+    later, so already expanded); otherwise the state is expanded fully.
 
     A bound (``bounds``, or a budget of the `protocol.guard.Guard` in force) stops the search
     with an incomplete exploration; Ctrl-C raises `protocol.guard.Interrupted` carrying it.
@@ -149,7 +157,7 @@ def explore(
     keep_edges = any(p.kind.liveness for p in props) if edges is None else edges
     graph = StateGraph(edges=keep_edges)
     canon: Callable[[Key], Key] = symmetry.canonical if symmetry else (lambda k: k)
-    run = _Run(model, props, graph, symmetry)
+    run = _Run(model, props, graph, symmetry, reduction)
     start = time.perf_counter()
     for p, key in model.initial():
         i, new = graph.add(canon(key), -1)
@@ -206,6 +214,7 @@ def explore(
         discoveries=run.discoveries,
         labels=run.labels,
         terminal=run.terminal,
+        reduction=reduction,
     )
     if stopped == "interrupted":
         raise Interrupted(exploration)
@@ -221,8 +230,10 @@ class _Run:
         props: tuple[Property, ...],
         graph: StateGraph,
         symmetry: Symmetry | None,
+        reduction: PartialOrder | None = None,
     ) -> None:
         self.model, self.props, self.graph, self.symmetry = model, props, graph, symmetry
+        self.por = reduction
         self.discoveries: dict[str, Discovery] = {}
         self.labels = {
             p.name: bytearray() for p in props if p.kind.liveness or p.kind is Kind.DEADLOCK
@@ -278,6 +289,20 @@ class _Run:
                         "symmetry reduction would be unsound"
                     )
 
+    def _ample(self, i: int, key: Key, canon: Callable[[Key], Key]) -> Successors:
+        """The successors of state ``i`` through an ample set, unless the proviso fails."""
+        assert self.por is not None
+        successors, reduced = self.por.reduce(key)
+        if reduced and self.por.proviso:
+            index = self.graph.index
+            for _, branches in successors:
+                for _, raw in branches:
+                    j = index.get(canon(raw))
+                    if j is not None and j <= i:  # itself, or expanded already: in full
+                        self.por.stats.proviso += 1
+                        return self.model.successors(key)
+        return successors
+
     def expand(self, i: int, canon: Callable[[Key], Key]) -> int:
         graph, model = self.graph, self.model
         key = graph.keys[i]
@@ -286,7 +311,7 @@ class _Run:
         index, sym = graph.index, self.symmetry
         keys, parents = graph.keys, graph.parent
         if key != OVERFLOW:
-            successors = model.successors(key)
+            successors = model.successors(key) if self.por is None else self._ample(i, key, canon)
             if not successors:
                 self.terminal.append(i)
             for ordinal, (action, branches) in enumerate(successors):

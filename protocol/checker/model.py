@@ -14,13 +14,45 @@ models in the tests implement this protocol directly.
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Hashable, Sequence
 from fractions import Fraction
 from typing import Any, NamedTuple, Protocol, TypeAlias
 
-__all__ = ["OVERFLOW", "Action", "Branches", "Key", "Model", "Successors"]
+__all__ = ["OVERFLOW", "Action", "ActionKind", "Branches", "Key", "Model", "Successors"]
 
 Key: TypeAlias = Hashable
+
+
+class ActionKind(enum.StrEnum):
+    """The vocabulary of actions: what a scheduler choice does (a `str`, so ``"deliver"``
+    compares equal to `ActionKind.DELIVER`).
+
+    Module actions: ``DELIVER`` (channel ``a``, message index ``b``), ``TICK`` (module ``a``;
+    ``a = -1``: the global tick of discrete time), ``START`` (module ``a``). Network faults:
+    ``DROP``, ``DUP`` (channel, index). Environment: ``ATTACH``/``DETACH`` (link), ``CRASH``,
+    ``RESTART`` (module), ``SENSE`` (module, reading), ``COMMAND`` (module or -1, command).
+    The world of `specs.world`: ``FALL`` (side), ``TIP``, ``LAND``, ``LOSE``, ``DUPLICATE``
+    (channel), ``REBOOT`` (module). `protocol.checker.por` gives each its footprint.
+    """
+
+    DELIVER = "deliver"
+    TICK = "tick"
+    START = "start"
+    DROP = "drop"
+    DUP = "dup"
+    ATTACH = "attach"
+    DETACH = "detach"
+    CRASH = "crash"
+    RESTART = "restart"
+    SENSE = "sense"
+    COMMAND = "command"
+    FALL = "fall"
+    TIP = "tip"
+    LAND = "land"
+    LOSE = "lose"
+    DUPLICATE = "duplicate"
+    REBOOT = "reboot"
 
 
 class Action(NamedTuple):

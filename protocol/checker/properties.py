@@ -17,18 +17,20 @@ Probabilistic branches count as nondeterministic here; `protocol.checker.markov`
 from __future__ import annotations
 
 import enum
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 from typing import Any
 
 __all__ = [
     "Kind",
     "Property",
+    "Reads",
     "always",
     "deadlock",
     "eventually",
     "sometimes",
     "stabilises",
+    "whole",
 ]
 
 
@@ -45,36 +47,80 @@ class Kind(enum.Enum):
 
 
 @dataclass(frozen=True)
+class Reads:
+    """What a property's predicate reads of a state (for partial-order reduction).
+
+    ``modules``: a function of one module's local state (`protocol.system.CRASHED` and
+    `NOT_STARTED` included) such that the predicate depends on the modules only through
+    these values (None: it reads no module); ``messages``: a function of one message such
+    that the predicate depends on the channels only through the multiset of its values that
+    are not None, over every message in flight (so a message mapped to None is invisible);
+    ``channels``: everything in flight (order and ages included); ``topology``: the links
+    present; ``environment``: the budgets and world slots (such as
+    the loop's pose). A wrong declaration makes the reduction unsound: the tests compare
+    every declared property's verdicts with and without it.
+    """
+
+    modules: Callable[[Any], Hashable] | None = None
+    messages: Callable[[Any], Hashable] | None = None
+    channels: bool = False
+    topology: bool = False
+    environment: bool = False
+
+
+def whole(state: Any) -> Any:
+    """The identity projection: the predicate may read every part of a module's state."""
+    return state
+
+
+@dataclass(frozen=True)
 class Property:
-    """A named predicate of a given kind; ``doc`` says in words what it means."""
+    """A named predicate of a given kind; ``doc`` says in words what it means.
+
+    ``reads`` says what the predicate reads (`Reads`); None means anything, which makes
+    every action visible to it (partial-order reduction then keeps every action).
+    """
 
     kind: Kind
     name: str
     predicate: Callable[[Any], bool]
     doc: str = ""
+    reads: Reads | None = None
 
     def __call__(self, view: Any) -> bool:
         return bool(self.predicate(view))
 
 
-def always(name: str, predicate: Callable[[Any], bool], doc: str = "") -> Property:
-    return Property(Kind.ALWAYS, name, predicate, doc)
+def always(
+    name: str, predicate: Callable[[Any], bool], doc: str = "", *, reads: Reads | None = None
+) -> Property:
+    return Property(Kind.ALWAYS, name, predicate, doc, reads)
 
 
-def sometimes(name: str, predicate: Callable[[Any], bool], doc: str = "") -> Property:
-    return Property(Kind.SOMETIMES, name, predicate, doc)
+def sometimes(
+    name: str, predicate: Callable[[Any], bool], doc: str = "", *, reads: Reads | None = None
+) -> Property:
+    return Property(Kind.SOMETIMES, name, predicate, doc, reads)
 
 
-def eventually(name: str, predicate: Callable[[Any], bool], doc: str = "") -> Property:
-    return Property(Kind.EVENTUALLY, name, predicate, doc)
+def eventually(
+    name: str, predicate: Callable[[Any], bool], doc: str = "", *, reads: Reads | None = None
+) -> Property:
+    return Property(Kind.EVENTUALLY, name, predicate, doc, reads)
 
 
-def stabilises(name: str, predicate: Callable[[Any], bool], doc: str = "") -> Property:
-    return Property(Kind.STABILISES, name, predicate, doc)
+def stabilises(
+    name: str, predicate: Callable[[Any], bool], doc: str = "", *, reads: Reads | None = None
+) -> Property:
+    return Property(Kind.STABILISES, name, predicate, doc, reads)
 
 
 def deadlock(
     name: str, allowed: Callable[[Any], bool] = lambda _: False, doc: str = ""
 ) -> Property:
-    """No reachable state is stuck unless ``allowed`` says stopping there is fine."""
+    """No reachable state is stuck unless ``allowed`` says stopping there is fine.
+
+    Partial-order reduction keeps every reachable state without successors, so ``allowed``
+    needs no declaration of what it reads.
+    """
     return Property(Kind.DEADLOCK, name, allowed, doc)

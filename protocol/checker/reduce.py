@@ -39,6 +39,7 @@ from fractions import Fraction
 from typing import Any
 
 from protocol.checker.model import OVERFLOW, Action, Branches, Key, Model, Successors
+from protocol.checker.por import Vocabulary, system_vocabulary
 from protocol.system import System
 
 __all__ = ["Abstracted", "Abstraction", "Scheduled", "first_action"]
@@ -91,19 +92,18 @@ class Abstracted(System):
         """The successors before abstraction (for rewards measured on real states)."""
         return super().successors(key)
 
-    def first_successor(self, key: Key) -> Successors:
-        """``successors(key)[:1]``, computed alone when it is a delivery (the usual case).
+    def por_vocabulary(self) -> Vocabulary:
+        """The footprints of `System`: the map must be a bisimulation that keeps each action
+        (the contract above), so actions commute in the quotient when they do in the model."""
+        return system_vocabulary(self)
 
-        `System.successors` lists deliveries first, lowest channel first, oldest message
-        first, so the first action is a delivery whenever a message is in flight.
-        """
-        if key != OVERFLOW:
-            vec = self.decode(key)
-            for ch in range(self.channels):
-                if vec[self.n + ch]:
-                    action = Action("deliver", ch, 0)
-                    return [(action, self._represent_all(self._deliver(vec, ch, 0)))]
-        return self.successors(key)[:1]
+    def actions(self, key: Key) -> list[Action]:
+        """The actions enabled in the representative ``key`` (those of `System`)."""
+        return self._plain_actions(self.decode(key))
+
+    def next(self, key: Key, action: Action) -> Branches:
+        """One action's distribution, every next key replaced by its representative."""
+        return self._represent_all(self._plain_next(self.decode(key), action))
 
 
 class _Wrapper:
@@ -153,9 +153,11 @@ class Scheduled(_Wrapper):
         self.choose = choose
 
     def successors(self, key: Key) -> Successors:
-        if self.choose is first_action and hasattr(self.inner, "first_successor"):
-            first: Successors = self.inner.first_successor(key)
-            return first
+        if self.choose is first_action and hasattr(self.inner, "actions"):
+            # One action is computed, not all: `actions` lists them as `successors` does.
+            inner: Any = self.inner
+            enabled: list[Action] = inner.actions(key)
+            return [(enabled[0], inner.next(key, enabled[0]))] if enabled else []
         options = self.inner.successors(key)
         if not options:
             return options

@@ -139,7 +139,8 @@ def test_on_non_fifo_links_a_message_can_circle_the_ring_again_and_again() -> No
     assert len(found.trace) == 14
 
 
-def test_the_first_successor_shortcut_lists_what_successors_lists_first() -> None:
+def test_actions_and_next_list_what_successors_lists() -> None:
     system, _ = election(3, ids=2)
     for key in explore(system).graph.keys:
-        assert system.first_successor(key) == list(system.successors(key))[:1]
+        split = [(a, system.next(key, a)) for a in system.actions(key)]
+        assert split == list(system.successors(key))

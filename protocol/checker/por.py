@@ -1,0 +1,491 @@
+"""Partial-order reduction for safety: stubborn sets over declared footprints, a BFS proviso.
+
+In a state where several modules can act, their actions often commute: delivering a message
+to module 1 and ticking module 3 reach the same state in either order. Exploring one order
+suffices for safety when the choice is made with the standard conditions, checked here:
+
+- **C0, non-emptiness.** A state with an enabled action gets a non-empty ample set.
+- **C1, dependency closure** (Valmari's strong stubborn sets). Each transition of the model
+  (`transition_of`: a delivery on a channel, a module's tick, a crash...) has a *footprint*
+  (`Footprint`: the tokens it reads and writes: a module's state ``("m", i)``, the head
+  ``("h", c)`` or the tail ``("t", c)`` of a channel, the link mask, an environment budget,
+  a world slot) and a *guard* (the tokens whose writers may enable it). Two transitions are
+  dependent when one writes what the other reads or writes. Starting from one enabled
+  transition, the set ``T`` is closed under: an enabled member adds every transition
+  dependent on it (enabled or not), a disabled member adds every writer of its guard (a
+  necessary enabling set). Then no run that avoids ``T`` can disable or reorder a member of
+  ``T``; the ample set is the enabled part of ``T``. A channel of bounded capacity makes its
+  head and tail one token: whether a send overflows depends on whether the delivery came
+  first. A module sends only on the ports its automaton declares (`Automaton.sends_on`,
+  checked on every step), so a channel it never sends on can never be enabled by it.
+- **C2, invisibility.** Each `always`/`sometimes` property declares what it reads
+  (`protocol.checker.properties.Reads`: a projection of every module's local state, the
+  channels, the topology, the environment's budgets and world). An ample set smaller than
+  the enabled set must contain only invisible actions: no outcome changes anything the
+  properties read, and none overfills a channel (``OVERFLOW`` counts as visible). The test
+  is made on the outcomes in the current state; it holds wherever the action is taken later
+  on a run avoiding ``T``, because such runs never write what the action reads. A property
+  that declares nothing reads everything: every action is visible and nothing is reduced.
+- **C3, the cycle proviso for breadth-first search** (in `protocol.checker.bfs`). Stored
+  states are numbered in the order they are found, and BFS expands them in that order. An
+  ample set is used only if every next state is new or numbered *after* the state being
+  expanded; if one is the state itself or an earlier one (already expanded: a previous level
+  or earlier in this one), the state is expanded fully. On a cycle of the reduced graph the
+  numbers cannot increase along every edge, so some edge goes to a state numbered no later:
+  its source was expanded fully. Every cycle has a fully expanded state, which is the
+  condition (C3') under which C0-C2 preserve every stutter-invariant property, reachability
+  of a state satisfying a predicate among them [Clarke, Grumberg, Peled, Model Checking,
+  ch. 10]. The usual depth-first proviso (no action back to the stack) is not sound for BFS,
+  which has no stack; this one is the "earlier in the order of expansion" proviso.
+
+What is preserved: every verdict of `always`, `sometimes` and `deadlock` (stubborn sets keep
+every reachable state without successors; ``OVERFLOW`` is one), and the set of combinations of
+property values met in reachable states. What is not: the length of the shortest trace. BFS
+finds a shortest trace of the *reduced* graph, a real run of the model, possibly longer than
+the shortest run of the full model (an invisible action of another module may be taken
+first). The tests compare lengths on every model of the suite and assert the traces replay.
+
+With symmetry reduction, ample sets are computed on the canonical representative of each
+orbit and the proviso on the quotient's numbering: footprints are built from the topology,
+so automorphisms map dependency and guards onto themselves, and properties are symmetric
+(checked by the explorer); that is the setting of Emerson, Jha and Peled (1997), whose
+combination preserves the same properties.
+
+Liveness (`eventually`, `stabilises` under weak fairness) is refused (`ReductionError`): an
+ample set may postpone a fairly enabled action of another module for ever within the
+reduced graph, so fair cycles of the reduced graph are not those of the model, and no
+preserving reduction is proved or tested here.
+
+Examples
+--------
+Two modules that each tick once: four states, three with the reduction (the two orders of
+independent, invisible ticks meet):
+
+>>> from protocol.automaton import Automaton, Start, Tick, stay
+>>> from protocol.checker import always, check
+>>> from protocol.checker.properties import Reads
+>>> from protocol.system import System
+>>> from protocol.topology import Topology
+>>> class Once(Automaton[int]):
+...     def initial(self): return 0
+...     def step(self, state, event):
+...         return stay(1 if isinstance(event, Tick) else state)
+>>> two = System(Topology.parse("n=2"), Once())
+>>> prop = always("anything", lambda v: True, reads=Reads())
+>>> check(two, [prop]).states, check(two, [prop], reduction="por").states
+(4, 3)
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable, Hashable, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from protocol.checker.model import OVERFLOW, Action, ActionKind, Branches, Key, Successors
+from protocol.checker.properties import Kind, Property
+from protocol.network import Overflow, Startup
+from protocol.slots import EMPTY
+
+if TYPE_CHECKING:
+    from protocol.system import System
+
+__all__ = [
+    "Footprint",
+    "PartialOrder",
+    "ReductionError",
+    "Token",
+    "Transition",
+    "Vocabulary",
+    "system_vocabulary",
+    "transition_of",
+]
+
+Token = tuple[str, int]
+"""A piece of a global state: ``("m", module)``, ``("h", channel)`` (its head), ``("t",
+channel)`` (its tail), ``("mask", 0)`` (present links), ``("b", i)`` (a budget), ``("w", i)``
+(a world slot)."""
+
+Transition = tuple[str, int]
+"""An action without its message index or reading: ``(kind, channel or module or -1)``."""
+
+
+class ReductionError(ValueError):
+    """The reduction cannot be applied soundly to this model or these properties."""
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """What a transition reads and writes (a superset, over every state where it is taken)."""
+
+    reads: frozenset[Token] = frozenset()
+    writes: frozenset[Token] = frozenset()
+
+    def dependent(self, other: Footprint) -> bool:
+        """One writes what the other reads or writes (else they commute and never disable
+        each other)."""
+        return bool(self.writes & (other.reads | other.writes) or other.writes & self.reads)
+
+
+@dataclass
+class Vocabulary:
+    """Every transition of a model: its footprint, and its guard (tokens whose writers may
+    enable it when disabled). A guard of ``None`` is computed in the state (`PartialOrder`:
+    the global tick of discrete time, enabled once every overdue message is delivered)."""
+
+    footprints: dict[Transition, Footprint] = field(default_factory=dict)
+    guards: dict[Transition, frozenset[Token] | None] = field(default_factory=dict)
+
+    def add(
+        self,
+        t: Transition,
+        reads: frozenset[Token],
+        writes: frozenset[Token],
+        guard: frozenset[Token] | None,
+    ) -> None:
+        # What may *disable* a transition is in its footprint (a delivery is disabled only by
+        # taking the channel's head, which it writes itself); the guard is what may enable it.
+        self.footprints[t] = Footprint(reads, writes)
+        self.guards[t] = guard
+
+
+def transition_of(action: Action) -> Transition:
+    """The transition an action belongs to (deliveries of one channel form one transition)."""
+    return (action.kind, action.a)
+
+
+def _set(*tokens: Token) -> frozenset[Token]:
+    return frozenset(tokens)
+
+
+def send_tokens(system: System, m: int) -> frozenset[Token]:
+    """What module ``m`` may write when it sends: the tails of the channels out of the ports
+    its automaton declares (`Automaton.sends_on`), heads too when capacity is bounded."""
+    declared = system.automaton.sends_on
+    bounded = system.network.capacity is not None
+    out: set[Token] = set()
+    for (module, port), chans in system._out.items():
+        if module == m and (declared is None or any(int(p) == port for p in declared)):
+            for _, c in chans:
+                out |= {("h", c), ("t", c)} if bounded else {("t", c)}
+    return frozenset(out)
+
+
+def system_vocabulary(system: System) -> Vocabulary:
+    """The transitions of a plain `protocol.system.System` with their footprints.
+
+    Static: a footprint covers every state in which the transition may be taken. Topology
+    changes (attach, detach) and broadcast commands touch everything.
+    """
+    n, net, env = system.n, system.network, system.environment
+    bounded = net.capacity is not None
+    dynamic = not system._static
+    every = frozenset(
+        [("m", m) for m in range(n)]
+        + [(x, c) for c in range(system.channels) for x in ("h", "t")]
+        + [("mask", 0)]
+        + [("b", i) for i in range(4)]
+        + [("w", i) for i in range(len(system.world_initial))]
+    )
+
+    def pop(c: int) -> frozenset[Token]:
+        return _set(("h", c), ("t", c)) if bounded else _set(("h", c))
+
+    def sends(m: int) -> frozenset[Token]:
+        return send_tokens(system, m)
+
+    links = _set(("mask", 0)) if dynamic else frozenset()
+    sensed = (
+        frozenset() if system._sensor is None else _set(("w", system._sensor - system.world_slot))
+    )
+    vocab = Vocabulary()
+    for c in range(system.channels):
+        m = system._dst[c].module
+        vocab.add(
+            (ActionKind.DELIVER, c), links, _set(("m", m)) | pop(c) | sends(m), _set(("t", c))
+        )
+        if net.lossy:
+            vocab.add((ActionKind.DROP, c), frozenset(), pop(c), _set(("t", c)))
+        if net.duplicating:
+            vocab.add((ActionKind.DUP, c), frozenset(), _set(("h", c), ("t", c)), _set(("h", c)))
+    if system.ticks and not net.timed:
+        for m in range(n):
+            vocab.add(
+                (ActionKind.TICK, m), links | sensed, _set(("m", m)) | sends(m), _set(("m", m))
+            )
+    elif system.ticks:
+        vocab.add((ActionKind.TICK, -1), every, every, None)
+    # Only transitions that can occur: a disabled one in a stubborn set adds its enablers.
+    for m in range(n) if system.startup is Startup.INTERLEAVED else ():
+        vocab.add((ActionKind.START, m), links, _set(("m", m)) | sends(m), _set(("m", m)))
+    if env.quiet:
+        return vocab
+    for i in system._attachable:
+        vocab.add((ActionKind.ATTACH, i), every, every, _set(("mask", 0), ("b", 0)))
+    for i in system._detachable:
+        vocab.add((ActionKind.DETACH, i), every, every, _set(("mask", 0), ("b", 0)))
+    for m in env.crash:
+        mine = _set(("m", m), ("b", 1))
+        vocab.add((ActionKind.CRASH, m), frozenset(), mine, mine)
+    for m in range(n) if env.restarts else ():
+        vocab.add(
+            (ActionKind.RESTART, m), _set(("mask", 0)), _set(("m", m)) | sends(m), _set(("m", m))
+        )
+    for m in range(n) if env.readings else ():
+        mine = _set(("m", m), ("b", 2))
+        vocab.add((ActionKind.SENSE, m), links, mine | sends(m), mine)
+    if env.commands and env.broadcast:
+        vocab.add((ActionKind.COMMAND, -1), every, every, _set(("b", 3)))
+    for m in range(n) if env.commands and not env.broadcast else ():
+        mine = _set(("m", m), ("b", 3))
+        vocab.add((ActionKind.COMMAND, m), links, mine | sends(m), mine)
+    return vocab
+
+
+def everything(vocab: Vocabulary) -> Vocabulary:
+    """The same transitions, each reading and writing every token (no two independent)."""
+    tokens: frozenset[Token] = frozenset()
+    for f in vocab.footprints.values():
+        tokens |= f.reads | f.writes
+    out = Vocabulary()
+    for t in vocab.footprints:
+        out.add(t, tokens, tokens, tokens)
+    return out
+
+
+@dataclass
+class Stats:
+    """How often the reduction applied."""
+
+    states: int = 0
+    reduced: int = 0
+    proviso: int = 0
+    visible: int = 0
+
+
+class PartialOrder:
+    """Ample sets for ``system`` and ``properties`` (see the module docstring).
+
+    `reduce` gives the successors of a state through an ample set, or all of them;
+    `protocol.checker.bfs.explore` applies the proviso (``proviso`` False drops it: only for
+    the test that shows it is needed).
+    """
+
+    proviso: bool = True
+
+    def __init__(self, system: Any, properties: Sequence[Property]) -> None:
+        from protocol.system import System
+
+        if not isinstance(system, System):
+            raise ReductionError("partial-order reduction needs a System model")
+        owner = next(c for c in type(system).__mro__ if "successors" in c.__dict__)
+        if "por_vocabulary" not in owner.__dict__:
+            raise ReductionError(
+                f"{owner.__name__} changes the successors of a System but declares no "
+                "footprints (por_vocabulary): partial-order reduction would be unsound"
+            )
+        live = [p.name for p in properties if p.kind.liveness]
+        if live:
+            raise ReductionError(
+                "partial-order reduction preserves safety only (always, sometimes, deadlock), "
+                f"not {', '.join(repr(x) for x in live)} under weak fairness"
+            )
+        self.system: Any = system
+        from protocol.checker.reduce import Abstracted
+
+        self.mode = (
+            "plain"
+            if system._plain()
+            else "abstracted"
+            if type(system).successors is Abstracted.successors
+            else "successors"
+        )
+        self.properties = tuple(properties)
+        self.vocab: Vocabulary = system.por_vocabulary()
+        self.names = list(self.vocab.footprints)
+        index = {t: i for i, t in enumerate(self.names)}
+        self.index = index
+        fps = [self.vocab.footprints[t] for t in self.names]
+        self.dependents: list[tuple[int, ...]] = [
+            tuple(j for j, g in enumerate(fps) if self.dependent(i, j, f, g))
+            for i, f in enumerate(fps)
+        ]
+        writers: dict[Token, list[int]] = {}
+        for j, g in enumerate(fps):
+            for tok in g.writes:
+                writers.setdefault(tok, []).append(j)
+        self.writers = {tok: tuple(js) for tok, js in writers.items()}
+        self.enablers: list[tuple[int, ...] | None] = []
+        for t in self.names:
+            guard = self.vocab.guards[t]
+            self.enablers.append(None if guard is None else self._writers_of(guard))
+        self.tick = index.get((ActionKind.TICK, -1))
+        safety = [p for p in properties if p.kind in (Kind.ALWAYS, Kind.SOMETIMES)]
+        self.blind = any(p.reads is None for p in safety)
+        """Some property declares nothing it reads: every action is visible."""
+        reads = [p.reads for p in safety if p.reads is not None]
+        self.projections: list[Callable[[Any], Hashable]] = [
+            r.modules for r in reads if r.modules is not None
+        ]
+        self.reads_channels = any(r.channels for r in reads)
+        self.message_projections: list[Callable[[Any], Hashable]] = [
+            r.messages for r in reads if r.messages is not None
+        ]
+        self.reads_topology = any(r.topology for r in reads)
+        self.reads_environment = any(r.environment for r in reads)
+        self._seen: dict[tuple[int, int], bool] = {}
+        self._candidates: dict[Hashable, list[tuple[int, ...]]] = {}
+        self.stats = Stats()
+
+    # -- the relation (overridden by the tests' mutants) ------------------------------------
+    def dependent(self, i: int, j: int, f: Footprint, g: Footprint) -> bool:
+        """Whether transitions ``i`` and ``j`` (footprints ``f``, ``g``) are dependent."""
+        return i == j or f.dependent(g)
+
+    def _writers_of(self, tokens: frozenset[Token]) -> tuple[int, ...]:
+        return tuple(sorted({j for tok in tokens for j in self.writers.get(tok, ())}))
+
+    # -- ample sets --------------------------------------------------------------------------
+    def reduce(self, key: Key) -> tuple[Successors, bool]:
+        """The successors of ``key`` through an ample set (True), or all of them (False)."""
+        self.stats.states += 1
+        system = self.system
+        vec = system.decode(key)
+        full: dict[Action, Branches] | None = None
+        if self.mode == "successors":  # a subclass's own successors: computed once
+            listed = system.successors(key)
+            full = dict(listed)
+            enabled = [a for a, _ in listed]
+        else:
+            enabled = system._plain_actions(vec)
+        groups: dict[int, list[Action]] = {}
+        for a in enabled:
+            groups.setdefault(self.index[transition_of(a)], []).append(a)
+        if len(groups) >= 2 and not self.blind:
+            overdue = -1
+            if self.tick is not None and self.tick not in groups:
+                overdue = self._overdue(vec)
+            signature = (tuple(groups), overdue)
+            candidates = self._candidates.get(signature)
+            if candidates is None:
+                candidates = self._candidates[signature] = self._ample_sets(groups, overdue)
+            for cand in candidates:
+                succ: list[tuple[Action, Branches]] = []
+                for t in cand:
+                    for a in groups[t]:
+                        raw = full[a] if full is not None else system._plain_next(vec, a)
+                        if self.visible(vec, a, raw):
+                            break
+                        succ.append((a, raw))
+                    else:
+                        continue
+                    break
+                else:
+                    self.stats.reduced += 1
+                    if self.mode == "abstracted":
+                        succ = [(a, system._represent_all(b)) for a, b in succ]
+                    return succ, True
+                self.stats.visible += 1
+        if full is not None:
+            return listed, False
+        return system.successors(key), False
+
+    def _overdue(self, vec: list[int]) -> int:
+        """A channel holding a message at its deadline (what keeps the global tick off)."""
+        s = self.system
+        for c in range(s.channels):
+            cid = vec[s.n + c]
+            if cid != EMPTY and s._age(cid) < 0:
+                return c
+        return -1
+
+    def _ample_sets(self, groups: dict[int, list[Action]], overdue: int) -> list[tuple[int, ...]]:
+        """Every proper ample set (as enabled transitions), smallest first, one per seed."""
+        enabled = set(groups)
+        found: dict[tuple[int, ...], None] = {}
+        for seed in groups:
+            stubborn = {seed}
+            work = [seed]
+            while work and not enabled <= stubborn:
+                t = work.pop()
+                if t in enabled:
+                    more: Sequence[int] = self.dependents[t]
+                else:
+                    enablers = self.enablers[t]
+                    if enablers is None:  # the global tick, kept off by an overdue message
+                        head = self.writers.get(("h", overdue), ()) if overdue >= 0 else None
+                        more = range(len(self.names)) if head is None else head
+                    else:
+                        more = enablers
+                for u in more:
+                    if u not in stubborn:
+                        stubborn.add(u)
+                        work.append(u)
+            ample = tuple(t for t in groups if t in stubborn)
+            if len(ample) < len(groups):
+                found[ample] = None
+        return sorted(found, key=lambda c: sum(len(groups[t]) for t in c))
+
+    # -- visibility --------------------------------------------------------------------------
+    def visible(self, vec: list[int], action: Action, branches: Branches) -> bool:
+        """Whether an outcome of ``action`` changes what a property reads, or overflows."""
+        s = self.system
+        n, mask_slot, budget_slot = s.n, s._mask_slot, s._budget_slot
+        for _, k in branches:
+            if k == OVERFLOW:
+                return True
+            w = s.decode(k)
+            for i, (x, y) in enumerate(zip(vec, w, strict=True)):
+                if x == y:
+                    continue
+                if i < n:
+                    if self._module_visible(x, y):
+                        return True
+                elif i < mask_slot:
+                    if self.reads_channels or self._channel_visible(x, y):
+                        return True
+                elif i < budget_slot:
+                    if self.reads_topology:
+                        return True
+                elif self.reads_environment:
+                    return True
+        return False
+
+    def _channel_visible(self, before: int, after: int) -> bool:
+        """Whether a message taken or added (as multisets) has a value a property reads."""
+        if not self.message_projections:
+            return False
+        key = (-1 - before, after)
+        found = self._seen.get(key)
+        if found is None:
+            s = self.system
+            timed = s.network.timed
+            old = Counter(e[0] if timed else e for e in s.contents.values[before])
+            new = Counter(e[0] if timed else e for e in s.contents.values[after])
+            moved = (old - new) + (new - old)
+            found = any(
+                f(s.messages.values[mid]) is not None
+                for mid in moved
+                for f in self.message_projections
+            )
+            self._seen[key] = found
+        return found
+
+    def _module_visible(self, before: int, after: int) -> bool:
+        key = (before, after)
+        found = self._seen.get(key)
+        if found is None:
+            values = self.system.states.values
+            found = any(f(values[before]) != f(values[after]) for f in self.projections)
+            self._seen[key] = found
+        return found
+
+
+def capacity_note(system: System) -> str:
+    """How the channels' capacity enters the footprints (for reports)."""
+    net = system.network
+    if net.capacity is None:
+        return "unbounded channels: a delivery and a send on one channel commute"
+    how = "overflow fails" if net.overflow is Overflow.FAIL else "a full channel drops"
+    return f"capacity {net.capacity} ({how}): a delivery and a send on one channel conflict"
