@@ -319,10 +319,17 @@ def _stop_after_rolling(engine: Engine, watch: Watch) -> None:
 
 def demo_outputs(out: Path, *, fps: float = 4.0) -> list[Path]:
     """The demo step: a 6-module snake curls, closes, stands up and rolls away (MP4 if
-    imageio-ffmpeg is there, else GIF) and its JSON summary."""
+    imageio-ffmpeg is there, else GIF) and its JSON summary.
+
+    To keep ``make demo`` short it stands the loop with Table 3 as printed, with its mirror
+    for the other side (9 steps, 13.2 s; it stands a flat loop 24 of 24 times, see
+    ``docs/findings.md``) rather than the repaired table's 45 steps (37.5 s), the default of
+    ``rolltrack sim snake``, and films 320 x 240 at 4 frames per simulated second."""
     from sim.record import can_write_mp4
 
     video = out / ("snake_6.mp4" if can_write_mp4() else "snake_6.gif")
     summary = out / "snake_6.json"
-    run(record=video, summary=summary, fps=fps)
+    result = run(table="printed", record=video, summary=summary, fps=fps)
+    if not result.success:
+        raise RuntimeError(f"the demo's snake failed: {result.failure()}")
     return [video, summary]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -160,3 +161,49 @@ def test_with_10_n_m_joints_an_eight_module_snake_closes_but_its_plan_does_not_s
     r = run(modules=8, torque=10.0)
     assert r.closed and r.sizes == (8,) * 8 and r.leader is not None
     assert not r.success and r.events["recover"] is None and r.final_tilt > 70.0
+
+
+FRICTION_TORQUE = {6: 5.4, 8: 9.6, 10: 15.0}
+"""docs/findings.md: the middle joints swing half the snake, mu m g k (N/2)^2 / 2 N m."""
+
+
+@pytest.mark.long
+@pytest.mark.parametrize(
+    ("modules", "weak", "strong"), [(6, 5.0, 5.25), (8, 9.5, 10.0), (10, 15.0, 16.0)]
+)
+def test_the_curl_closes_only_with_about_the_torque_that_drags_half_the_snake_over_the_floor(
+    modules: int, weak: float, strong: float
+) -> None:
+    assert weak <= FRICTION_TORQUE[modules] * 1.05 and strong >= FRICTION_TORQUE[modules] * 0.95
+    assert not run(modules=modules, torque=weak, seconds=5.0).closed
+    assert run(modules=modules, torque=strong, seconds=5.0).closed
+
+
+@pytest.mark.long
+def test_the_curl_leaves_the_ends_about_a_millimetre_apart_so_a_half_millimetre_latch_misses() -> (
+    None
+):
+    from sim.connectors import DockTolerance
+
+    assert run(capture=DockTolerance(distance=0.001), seconds=5.0).closed
+    missed = run(capture=DockTolerance(distance=0.0005), seconds=5.0)
+    assert not missed.closed and missed.closest_gap is not None and missed.closest_gap > 0.0005
+
+
+@pytest.mark.long
+def test_a_quarter_second_curl_also_closes_stands_and_rolls() -> None:
+    r = run(curl_seconds=0.25)
+    assert r.success and r.docks == 1
+    assert r.events["curl"] is not None and r.events["curl"] < 1.0
+
+
+@pytest.mark.long
+def test_the_demo_step_films_a_snake_that_closes_stands_with_the_printed_table_and_rolls(
+    tmp_path: Path,
+) -> None:
+    from sim.scenarios.snake import demo_outputs
+
+    video, summary = demo_outputs(tmp_path)
+    assert video.stat().st_size > 0
+    r = json.loads(summary.read_text())["snake"]
+    assert r["success"] and r["table"] == "printed" and r["time_to_roll"] < 20.0
