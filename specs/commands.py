@@ -21,7 +21,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from protocol.checker import Bounds, Result, SymmetryError, check, render_text
+from protocol.checker import Bounds, ReductionError, Result, SymmetryError, check, render_text
 from protocol.checker.msc import write_msc
 from protocol.commands.guard import cap, check_outputs, given, read_text
 from protocol.guard import Interrupted
@@ -45,6 +45,7 @@ INPUT_ERRORS: tuple[type[Exception], ...] = (
     TopologyError,
     SymmetryError,
     PlanError,
+    ReductionError,
 )
 
 
@@ -84,6 +85,17 @@ def _common(p: argparse.ArgumentParser, spec: ModelSpec) -> None:
             "--variant", choices=spec.variants, help="a known-buggy variant to run instead"
         )
     p.add_argument("--symmetry", action="store_true", help="reduce by the topology's automorphisms")
+    p.add_argument(
+        "--reduction",
+        choices=("none", "por"),
+        default="none",
+        help="por: partial-order reduction (safety only: refused with liveness properties)",
+    )
+    p.add_argument(
+        "--safety-only",
+        action="store_true",
+        help="check only the always, sometimes and deadlock properties",
+    )
     p.add_argument("--max-states", type=int, metavar="K")
     p.add_argument("--max-seconds", type=float, metavar="S")
     p.add_argument(
@@ -217,11 +229,14 @@ def _check(args: argparse.Namespace) -> int:
     _validate(args)
     built: Built = args.spec.build(args)
     _honoured(args, built)
+    if args.safety_only:
+        built.properties = [p for p in built.properties if not p.kind.liveness]
     try:
         result = check(
             built.system,
             built.properties,
             symmetry=args.symmetry,
+            reduction=args.reduction,
             bounds=Bounds(
                 max_states=args.max_states,
                 max_seconds=args.max_seconds,
@@ -283,6 +298,9 @@ def _table(args: argparse.Namespace, built: Built, r: Result) -> str:
     )
     if r.symmetry_order > 1:
         stats += f"  symmetry order {r.symmetry_order}"
+    por = r.exploration.reduction if r.exploration is not None else None
+    if por is not None:
+        stats += f"  por: ample sets in {por.stats.reduced - por.stats.proviso:,} states"
     rows = [("property", "kind", "verdict", "trace")]
     for d in r.discoveries.values():
         length = (

@@ -33,7 +33,7 @@ from protocol.ac import ACState, AdaptiveCommunication
 from protocol.automaton import Automaton, Send, Stack, Update
 from protocol.checker.model import Action, Branches, Key, Successors
 from protocol.checker.por import Vocabulary, system_vocabulary
-from protocol.checker.properties import Property, always, sometimes, stabilises
+from protocol.checker.properties import Property, Reads, always, sometimes, stabilises
 from protocol.groundtruth import (
     ConnectionType,
     connection_type,
@@ -353,6 +353,16 @@ def _someone_in_loop(view: View) -> bool:
     return any(flags(view))
 
 
+def _flag(state: Any) -> bool:
+    """What `flags` reads of one module: its ``isInLoop``."""
+    h = _hormone_state(state)
+    return h is not None and h.is_in_loop
+
+
+FLAG_READS = Reads(modules=_flag, topology=True)
+"""What the loop properties read: each module's ``isInLoop`` and the links present."""
+
+
 def loop_properties(*, cycles: bool = True) -> list[Property]:
     """The loop-detection properties (names in this module's constants)."""
     props = [
@@ -360,13 +370,19 @@ def loop_properties(*, cycles: bool = True) -> list[Property]:
             NO_FALSE_LOOP,
             no_false_loop,
             "no module off every rolling-track loop holds isInLoop = true",
+            reads=FLAG_READS,
         ),
         stabilises(
             LOOP_TRUTH,
             matches_loops,
             "after the last change, isInLoop equals rolling-loop membership, for ever",
         ),
-        sometimes("a module declares a loop", _someone_in_loop, "non-vacuity"),
+        sometimes(
+            "a module declares a loop",
+            _someone_in_loop,
+            "non-vacuity",
+            reads=Reads(modules=_flag),
+        ),
     ]
     if cycles:
         props.insert(

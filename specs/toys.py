@@ -14,11 +14,13 @@ from typing import Any
 from protocol.automaton import Automaton, Event, Outcomes, Receive, Send, Start, Tick, stay, uniform
 from protocol.checker.properties import (
     Property,
+    Reads,
     always,
     deadlock,
     eventually,
     sometimes,
     stabilises,
+    whole,
 )
 from protocol.network import Network, Overflow
 from protocol.system import System, View
@@ -51,6 +53,7 @@ class TokenPasser(Automaton[bool]):
     """
 
     name = "token"
+    sends_on = frozenset({Port.BACK})
 
     def __init__(self, *, keep: bool = False) -> None:
         self.keep = keep
@@ -64,6 +67,14 @@ class TokenPasser(Automaton[bool]):
         if isinstance(event, Tick) and state:
             return stay(self.keep, Send(Port.BACK, "token"))
         return stay(state)
+
+
+def _holds(state: object) -> bool:
+    return state is True
+
+
+def _every(msg: object) -> bool:
+    return True
 
 
 def _tokens(view: View) -> int:
@@ -80,9 +91,14 @@ def token_ring(n: int, *, keep: bool = False) -> tuple[System, list[Property]]:
     )
     last = n - 1
     props = [
-        always("one token", lambda v: _tokens(v) == 1, "exactly one token, held or in flight"),
+        always(
+            "one token",
+            lambda v: _tokens(v) == 1,
+            "exactly one token, held or in flight",
+            reads=Reads(modules=_holds, messages=_every),
+        ),
         eventually("token reaches the last module", lambda v: v.modules[last] is True),
-        sometimes("token in flight", lambda v: bool(v.in_flight())),
+        sometimes("token in flight", lambda v: bool(v.in_flight()), reads=Reads(messages=_every)),
     ]
     return system, props
 
@@ -136,6 +152,10 @@ class Mutex(Automaton[MutexState]):
         return stay(state)
 
 
+def _in_crit(state: object) -> bool:
+    return isinstance(state, MutexState) and state.phase == "crit"
+
+
 def _crit(view: View) -> int:
     return sum(1 for s in view.modules if isinstance(s, MutexState) and s.phase == "crit")
 
@@ -144,8 +164,8 @@ def mutex(rule: str = "port") -> tuple[System, list[Property]]:
     """Two modules on ``0.B-1.F`` competing for a critical section."""
     system = System(Topology.parse("0.B-1.F"), Mutex(rule))
     props = [
-        always("mutual exclusion", lambda v: _crit(v) <= 1),
-        sometimes("someone enters", lambda v: _crit(v) == 1),
+        always("mutual exclusion", lambda v: _crit(v) <= 1, reads=Reads(modules=_in_crit)),
+        sometimes("someone enters", lambda v: _crit(v) == 1, reads=Reads(modules=_in_crit)),
         eventually("someone eventually enters", lambda v: _crit(v) >= 1),
         deadlock("no deadlock"),
     ]
@@ -176,7 +196,7 @@ def coins(n: int) -> tuple[System, list[Property]]:
     topology = Topology(n, (Link(End(i, Port.BACK), End(i + 1, Port.FRONT)) for i in range(n - 1)))
     system = System(topology, Coins(), network=Network(deadline=0))
     props = [
-        sometimes("all agree", _agree),
+        sometimes("all agree", _agree, reads=Reads(modules=whole)),
         eventually(
             "eventually all agree", _agree, "fails: outcomes are chosen by an adversary here"
         ),

@@ -289,7 +289,8 @@ class PartialOrder:
         if live:
             raise ReductionError(
                 "partial-order reduction preserves safety only (always, sometimes, deadlock), "
-                f"not {', '.join(repr(x) for x in live)} under weak fairness"
+                f"not {', '.join(repr(x) for x in live)} under weak fairness "
+                "(rolltrack check --safety-only leaves them out)"
             )
         self.system: Any = system
         from protocol.checker.reduce import Abstracted
