@@ -142,3 +142,27 @@ def demo_outputs(out: Path, *, fps: float = 8.0) -> list[Path]:
     row = result.to_json() | {"track": [list(p) for p in result.track]}
     plot_tracks([row], track, title=f"6 modules, TURN with gamma {DEMO_GAMMA:g} deg")
     return [video, track, summary]
+
+
+def figures_from_sweep(sweep: Path, out: Path) -> list[Path]:
+    """The committed figures of ``docs/turning`` from the sweep's JSON: heading rate against
+    gamma, and the tracks of six modules at gamma 5 and 10 (rigid and soft, no counter-
+    balance, every seed)."""
+    import json
+
+    data = json.loads(sweep.read_text())
+    rates = plot_heading_rates(data["summary"], out / "heading-rate.png")
+    chosen = [
+        r
+        for r in data["rows"]
+        if r["modules"] == 6
+        and r["gamma"] in (0.0, 5.0, 10.0)
+        and not r["counter_balance"]
+        and not r["weak_motors"]
+    ]
+    tracks = plot_tracks(
+        chosen,
+        out / "tracks.png",
+        title="6 modules without the counter-balance, from power-up (x: the run fell)",
+    )
+    return [rates, tracks]

@@ -29,6 +29,7 @@ def late_study(
     modules: int = 6,
     gamma: float = 10.0,
     connectors: str = "soft",
+    counter_balance: bool = True,
     phases: Sequence[float] = PHASES,
     rolling_at: float = 1.3,
 ) -> dict[str, list[TurnResult]]:
@@ -41,6 +42,7 @@ def late_study(
                     modules=modules,
                     gamma=gamma,
                     connectors=connectors,
+                    counter_balance=counter_balance,
                     seconds=AFTER,
                     switch_at_landing=at_landing,
                     command_at=rolling_at + 1.0 + phase,
