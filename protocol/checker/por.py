@@ -288,9 +288,9 @@ class PartialOrder:
         live = [p.name for p in properties if p.kind.liveness]
         if live:
             raise ReductionError(
-                "partial-order reduction preserves safety only (always, sometimes, deadlock), "
-                f"not {', '.join(repr(x) for x in live)} under weak fairness "
-                "(rolltrack check --safety-only leaves them out)"
+                "partial-order reduction preserves safety only (rolltrack check --safety-only "
+                "leaves the rest out), not eventually/stabilises under weak fairness: "
+                + ", ".join(repr(x) for x in live)
             )
         self.system: Any = system
         from protocol.checker.reduce import Abstracted
