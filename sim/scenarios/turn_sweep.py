@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CELLS", "SECONDS", "SEEDS", "Cell", "cells", "run_cell", "summarise"]
+__all__ = ["CELLS", "SECONDS", "SEEDS", "Cell", "cells", "run_cell", "seeds", "summarise", "write"]
 
 SECONDS = 6.0
 SEEDS = (0, 1, 2)
@@ -32,12 +32,23 @@ Cell = tuple[int, float, bool, bool, str]
 
 
 def cells() -> Iterator[Cell]:
-    """Every cell: sizes x gammas x counter-balance x connectors, then weakened motors for
-    six modules."""
-    for n, g, cb, c in itertools.product(MODULES, GAMMAS, (True, False), CONNECTORS):
-        yield (n, g, cb, False, c)
+    """Every cell: for six modules gammas x counter-balance x connectors, then weakened
+    motors; for 8 and 10 the gammas with the counter-balance, and gamma 10 without (the
+    machine is shared: a 10-module run with springs is slower than real time)."""
+    for g, cb, c in itertools.product(GAMMAS, (True, False), CONNECTORS):
+        yield (6, g, cb, False, c)
     for g, c in itertools.product(GAMMAS[1:3], CONNECTORS):
         yield (6, g, True, True, c)
+    for n in MODULES[1:]:
+        for g, c in itertools.product(GAMMAS, CONNECTORS):
+            yield (n, g, True, False, c)
+        for c in CONNECTORS:
+            yield (n, 10.0, False, False, c)
+
+
+def seeds(cell: Cell) -> tuple[int, ...]:
+    """Three seeds for six modules, two for larger loops."""
+    return SEEDS if cell[0] == 6 else SEEDS[:2]
 
 
 CELLS = tuple(cells())
@@ -67,8 +78,7 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     the runs that did not fall, mean |deg/m|, mean twist reached and loads."""
     groups: dict[Cell, list[dict[str, Any]]] = {}
     for r in rows:
-        key = (r["modules"], r["gamma"], r["counter_balance"], r["weak_motors"], r["connectors"])
-        groups.setdefault(key, []).append(r)
+        groups.setdefault(_key(r), []).append(r)
     out = []
     for key, runs in sorted(groups.items()):
         kept = [r for r in runs if not r["fell"]]
@@ -97,6 +107,16 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
+def _key(row: dict[str, Any]) -> Cell:
+    return (
+        row["modules"],
+        float(row["gamma"]),
+        row["counter_balance"],
+        row["weak_motors"],
+        row["connectors"],
+    )
+
+
 def _round(v: float | np.floating[Any]) -> float:
     return round(float(v), 3)
 
@@ -107,13 +127,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("out", type=Path)
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
     parser.add_argument("--modules", type=int, nargs="*", default=None)
+    parser.add_argument("--resume", type=Path, default=None, help="rows already run (.jsonl)")
     args = parser.parse_args(argv)
-    jobs = [(c, s) for c in CELLS for s in SEEDS if not args.modules or c[0] in args.modules]
+    rows: list[dict[str, Any]] = []
+    if args.resume is not None:
+        rows = [json.loads(line) for line in args.resume.read_text().splitlines() if line]
+    done = {(_key(r), r["seed"]) for r in rows}
+    jobs = [
+        (c, s)
+        for c in CELLS
+        for s in seeds(c)
+        if (not args.modules or c[0] in args.modules) and (c, s) not in done
+    ]
     jobs.sort(key=lambda job: job[0][0])  # the cheap small loops first
     args.out.parent.mkdir(parents=True, exist_ok=True)
     partial = args.out.with_suffix(".jsonl")
-    rows: list[dict[str, Any]] = []
-    with ProcessPoolExecutor(args.workers) as pool, partial.open("w") as log:
+    with ProcessPoolExecutor(args.workers) as pool, partial.open("a") as log:
         for row in pool.map(run_cell, jobs):
             rows.append(row)
             log.write(json.dumps(row) + "\n")

@@ -307,3 +307,12 @@ def test_long_over_a_rolling_cycle_the_papers_program_switches_mid_fall_after_ev
     }
     assert counts["fixed"]["modules_switched_mid_fall"] == 0
     assert counts["fixed"]["falls"] == 0
+
+
+@pytest.mark.long
+def test_long_at_gamma_10_the_papers_program_falls_after_one_command_more() -> None:
+    """findings: gamma 10, rigid, no counter-balance, TURN at the same 8 moments: the paper's
+    program falls after 2 commands, the fixed one after 1."""
+    counts = tally(late_study(gamma=10.0, connectors="rigid", counter_balance=False))
+    assert (counts["paper"]["falls"], counts["fixed"]["falls"]) == (2, 1)
+    assert counts["fixed"]["modules_switched_mid_fall"] == 0
