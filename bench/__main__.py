@@ -14,6 +14,7 @@ BENCHMARKS: dict[str, str] = {
     "sim": "bench.sim",
     "sim-program": "bench.sim_program",
     "plans": "bench.plans",
+    "sweep": "bench.sweep",
 }
 
 

@@ -133,12 +133,16 @@ def run_sweep(
             on_result(row)
 
     try:
-        if todo and workers == 0 and client is None and scheduler is None:
-            for cell in todo:
-                record(cell, _serial(sweep, cell, limits))
-        elif todo:
-            with _client(client, scheduler, workers) as dask_client:
-                _distributed(dask_client, sweep, todo, limits, record)
+        with _term_as_interrupt():
+            _run_cells(
+                todo,
+                sweep,
+                limits=limits,
+                record=record,
+                workers=workers,
+                scheduler=scheduler,
+                client=client,
+            )
     except KeyboardInterrupt:
         interrupted()  # further Ctrl-C are ignored while the partial report is written
         summary.interrupted = True
@@ -147,6 +151,42 @@ def run_sweep(
         summary.wall = time.perf_counter() - start
         progress.update(final=True)
     return summary
+
+
+def _run_cells(
+    todo: list[Cell],
+    sweep: Sweep,
+    *,
+    limits: str,
+    record: Callable[[Cell, dict[str, Any]], None],
+    workers: int,
+    scheduler: str | None,
+    client: Any,
+) -> None:
+    if todo and workers == 0 and client is None and scheduler is None:
+        for cell in todo:
+            record(cell, _serial(sweep, cell, limits))
+    elif todo:
+        with _client(client, scheduler, workers) as dask_client:
+            _distributed(dask_client, sweep, todo, limits, record)
+
+
+@contextmanager
+def _term_as_interrupt() -> Iterator[None]:
+    """SIGTERM (a batch system's preemption, ``kill``) stops a sweep as Ctrl-C does: the
+    finished cells stay in the file and the cluster is closed."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _serial(sweep: Sweep, cell: Cell, limits: str) -> dict[str, Any]:

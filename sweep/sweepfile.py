@@ -13,7 +13,8 @@
     max_memory = 4000                # MB resident of the worker running it
 
 The cells are the product of the grid (fields left out take their defaults; an index field's
-``"all"`` is every configuration of the cell) times the seeds. Every refusal is one line
+``"all"`` is every configuration of the cell) times the seeds, run in the grid's order: its
+first line varies slowest (put the cheap values first to have them early). Every refusal is one line
 naming the file and the field (`SweepError`, exit code 2), before any cell runs.
 
 Examples
@@ -91,12 +92,14 @@ class Sweep:
     text: str = field(default="", repr=False)
 
     def cells(self) -> list[Cell]:
-        """Every cell, in grid order (fields in the study's order, the seed innermost)."""
+        """Every cell, in grid order: the grid's first line varies slowest, then the fields
+        left at their defaults, the index fields and the seed innermost."""
         return list(self._cells())
 
     def _cells(self) -> Iterator[Cell]:
         fields = self.study.fields
-        fixed = [f for f in fields if f.count is None]
+        order = list(self.grid)  # the file's order: its first line varies slowest
+        fixed = sorted((f for f in fields if f.count is None), key=lambda f: order.index(f.name))
         indexed = [f for f in fields if f.count is not None]
         for values in itertools.product(*(self.grid[f.name] for f in fixed)):
             base = dict(zip((f.name for f in fixed), values, strict=True))

@@ -50,6 +50,20 @@ def test_a_small_sweep_on_two_workers_gives_the_serial_answers(client: Any, tmp_
     assert right == {"paper": 1, "fixed": 6}
 
 
+def test_the_report_prints_the_verdict_table_and_draws_its_grid(
+    client: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from sim.cli import main
+
+    run_sweep(SMALL, tmp_path / "out", client=client)
+    capsys.readouterr()
+    assert main(["sweep", "report", str(tmp_path / "out")]) == 0
+    table = capsys.readouterr().out
+    assert "n = 3, D = 1: 6 configurations checked" in table
+    assert "| paper | 1 of 6 |" in table and "| fixed | 6 of 6 |" in table
+    assert (tmp_path / "out" / "plot.png").stat().st_size > 1000
+
+
 def test_killing_a_worker_mid_cell_loses_only_that_cell_which_is_retried(
     client: Any, tmp_path: Path
 ) -> None:
@@ -118,7 +132,7 @@ def test_ctrl_c_leaves_a_complete_file_of_the_finished_cells(tmp_path: Path) -> 
     sweep.write_text(calibrate(40, 0.3))
     out = tmp_path / "out"
     rolltrack = Path(sys.executable).with_name("rolltrack")
-    words = [str(rolltrack), "sweep", "run", str(sweep), "--out", str(out), "--workers", "2"]
+    words = [str(rolltrack), "sweep", "run", str(sweep), "--out", str(out), "--workers", "1"]
     proc = subprocess.Popen(words, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     results = out / RESULTS
     deadline = time.monotonic() + 90
