@@ -20,20 +20,22 @@ from sim.scenarios.snake_sweep import grid, snake_sweep, summarise
 pytestmark = pytest.mark.sim
 
 CURL_DONE = (2.0, 2.5)
-"""docs/findings.md: the ends latch 2.0-2.2 s after power-up (the 2 s curl's last 1-2 %) ..."""
+"""docs/findings.md: the ends latch 2.07 s after power-up (the end of the 2 s curl) ..."""
 STARTUP = 2.5
-"""... detect, size and elect take under 2 s after the latch ..."""
-SEQUENCE_REPAIRED = 37.5
-"""... and the repaired table's 45 steps take 37.5 s, so the loop stands 36-37 s after the
-leader is elected (the sequence, less the last step's return)."""
-RECOVER_WINDOW = (35.5, 38.0)
+"""... dock, detect, size and elect take under 2 s after the latch ..."""
+RECOVER_REPAIRED = (35.5, 38.0)
+"""... the repaired table's 45 steps take 37.5 s on the program's schedule: stood 36.2 s after
+the election ..."""
+RECOVER_PRINTED = (12.0, 14.0)
+"""... Table 3 as printed (with its mirror), 9 steps, 13.2 s: stood 13.1 s after it. CI runs
+the printed table (17.7 s simulated, against 41 s); the sweep, the repaired one."""
 
 
 @pytest.fixture(scope="module")
 def six() -> tuple[int, dict[str, Any]]:
     buffer = io.StringIO()
     with contextlib.redirect_stdout(buffer):
-        code = main(["sim", "snake", "--modules", "6", "--format", "json"])
+        code = main(["sim", "snake", "--modules", "6", "--table", "printed", "--format", "json"])
     return code, json.loads(buffer.getvalue())
 
 
@@ -49,7 +51,8 @@ def test_a_six_module_snake_curls_closes_is_detected_sized_elected_stands_and_ro
     assert all(e is not None for e in events) and events == sorted(events)
     assert CURL_DONE[0] <= r["events"]["curl"] <= CURL_DONE[1]
     assert r["events"]["elect"] - r["events"]["curl"] < STARTUP
-    assert RECOVER_WINDOW[0] <= r["phases"]["recover"] <= RECOVER_WINDOW[1]
+    assert r["table"] == "printed"
+    assert RECOVER_PRINTED[0] <= r["phases"]["recover"] <= RECOVER_PRINTED[1]
     assert r["phases"]["roll"] < 2.0
     assert set(r["final_modes"]) == {"ROLL"} and r["final_tilt"] <= 20.0
 
@@ -135,8 +138,11 @@ def test_six_module_snakes_close_stand_and_roll_from_either_side_straight_or_ben
     found = summarise(rows)
     assert found["successes"] == found["runs"] == 12
     assert all(r["docks"] == 1 and r["sizes"] == [6] * 6 for r in rows)
-    curl = found["phases"]["curl"]
+    curl, recover = found["phases"]["curl"], found["phases"]["recover"]
     assert curl is not None and CURL_DONE[0] <= curl[1] and curl[2] <= CURL_DONE[1]
+    assert recover is not None and RECOVER_REPAIRED[0] <= recover[1]
+    assert recover[2] <= RECOVER_REPAIRED[1]
+    assert all(r["events"]["elect"] - r["events"]["curl"] < STARTUP for r in rows)
 
 
 @pytest.mark.long
