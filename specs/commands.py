@@ -300,7 +300,7 @@ def _table(args: argparse.Namespace, built: Built, r: Result) -> str:
         stats += f"  symmetry order {r.symmetry_order}"
     por = r.exploration.reduction if r.exploration is not None else None
     if por is not None:
-        stats += f"  por: ample sets in {por.stats.reduced - por.stats.proviso:,} states"
+        stats += f"  por: ample sets in {por.stats.reduced:,} states"
     rows = [("property", "kind", "verdict", "trace")]
     for d in r.discoveries.values():
         length = (

@@ -290,17 +290,20 @@ class _Run:
                     )
 
     def _ample(self, i: int, key: Key, canon: Callable[[Key], Key]) -> Successors:
-        """The successors of state ``i`` through an ample set, unless the proviso fails."""
+        """The successors of state ``i`` through an ample set that passes the proviso."""
         assert self.por is not None
-        successors, reduced = self.por.reduce(key)
-        if reduced and self.por.proviso:
-            index = self.graph.index
+        index = self.graph.index
+
+        def later(successors: Successors) -> bool:
+            # No next state is state i itself or one found before it (so expanded already).
             for _, branches in successors:
                 for _, raw in branches:
                     j = index.get(canon(raw))
-                    if j is not None and j <= i:  # itself, or expanded already: in full
-                        self.por.stats.proviso += 1
-                        return self.model.successors(key)
+                    if j is not None and j <= i:
+                        return False
+            return True
+
+        successors, _ = self.por.reduce(key, later if self.por.proviso else None)
         return successors
 
     def expand(self, i: int, canon: Callable[[Key], Key]) -> int:

@@ -259,9 +259,13 @@ class Stats:
     """How often the reduction applied."""
 
     states: int = 0
+    """States expanded."""
     reduced: int = 0
+    """States expanded through an ample set."""
     proviso: int = 0
+    """Candidate ample sets passed over by the cycle proviso."""
     visible: int = 0
+    """Candidate ample sets passed over as visible (or overflowing)."""
 
 
 class PartialOrder:
@@ -348,8 +352,14 @@ class PartialOrder:
         return tuple(sorted({j for tok in tokens for j in self.writers.get(tok, ())}))
 
     # -- ample sets --------------------------------------------------------------------------
-    def reduce(self, key: Key) -> tuple[Successors, bool]:
-        """The successors of ``key`` through an ample set (True), or all of them (False)."""
+    def reduce(
+        self, key: Key, admissible: Callable[[Successors], bool] | None = None
+    ) -> tuple[Successors, bool]:
+        """The successors of ``key`` through an ample set (True), or all of them (False).
+
+        ``admissible`` is the explorer's proviso: candidates it rejects are passed over
+        (counted in ``stats.proviso``) for the next one, and if none is left, all successors.
+        """
         self.stats.states += 1
         system = self.system
         vec = system.decode(key)
@@ -383,10 +393,13 @@ class PartialOrder:
                         continue
                     break
                 else:
-                    self.stats.reduced += 1
                     if self.mode == "abstracted":
                         succ = [(a, system._represent_all(b)) for a, b in succ]
-                    return succ, True
+                    if admissible is None or admissible(succ):
+                        self.stats.reduced += 1
+                        return succ, True
+                    self.stats.proviso += 1
+                    continue
                 self.stats.visible += 1
         if full is not None:
             return listed, False

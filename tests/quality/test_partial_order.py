@@ -116,10 +116,11 @@ def test_the_election_of_four_is_reduced_and_keeps_its_shortest_traces() -> None
     system, props = build("election -n 4")
     leader = [p for p in props if p.name == "at most one leader"]
     assert check(system, leader).states == 20_392
-    assert check(system, leader, reduction="por").states == 11_268
-    assert check(system, leader, reduction="por", symmetry=True).states == 3_920
+    assert check(system, leader, reduction="por").states == 10_690
+    assert check(system, leader, symmetry=True).states == 5_141
+    assert check(system, leader, reduction="por", symmetry=True).states == 3_371
     full, reduced = check(system, props), check(system, props, reduction="por")
-    assert (full.states, reduced.states) == (20_392, 19_601)
+    assert (full.states, reduced.states) == (20_392, 19_529)
     for name, found in reduced.discoveries.items():
         if found.trace is not None:
             assert len(found.trace) == len(full.discoveries[name].trace or [])
@@ -253,9 +254,9 @@ def test_a_property_that_declares_nothing_reduces_nothing() -> None:
     blind = [always("anything", lambda v: True)]
     declared = [always("anything", lambda v: True, reads=Reads())]
     assert check(system, blind, reduction="por").states == check(system, blind).states == 8
-    # One order of the three ticks, plus the states a self-loop (a done module's tick) makes
-    # the proviso expand fully: 5 of 8.
-    assert check(system, declared, reduction="por").states == 5
+    # One order of the three ticks (a done module's tick is a self-loop, which the proviso
+    # passes over for the tick of a module not done yet): 4 of 8.
+    assert check(system, declared, reduction="por").states == 4
 
 
 def test_an_automaton_that_sends_where_it_declared_not_is_an_error() -> None:
