@@ -10,7 +10,6 @@ BENCHMARKS: dict[str, str] = {
     "checker": "bench.checker",
     "loop": "bench.loop",
     "election": "bench.election",
-    "por": "bench.por",
     "controller": "bench.controller",
     "sim": "bench.sim",
     "sim-program": "bench.sim_program",
