@@ -10,6 +10,7 @@ BENCHMARKS: dict[str, str] = {
     "checker": "bench.checker",
     "loop": "bench.loop",
     "election": "bench.election",
+    "por": "bench.por",
     "controller": "bench.controller",
     "sim": "bench.sim",
     "sim-program": "bench.sim_program",
