@@ -107,7 +107,7 @@ def register_program_scenarios(
         "complete",
         help="roll, knocked flat, stand up, roll, TURN, ROLL: one run, one video",
         description="One run without reloading: the loop rolls, a push knocks it flat, the "
-        "program stands it up, it rolls, gets TURN (rolls: no turning gait yet) and ROLL.",
+        "program stands it up, it rolls, gets TURN (turns: gamma 5, sim.turning) and ROLL.",
     )
     _loop(complete)
     _outputs(complete)

@@ -12,7 +12,8 @@ running on every module from power-up, hosted as in `sim.scenarios.recover`. A s
    FALLEN and switches to RECOVERY;
 3. the hop-counted sequence for the side it fell on stands it up; every module rolls again;
 4. after `ROLL_SECONDS` a TURN command is broadcast (every module hears it at once, as the
-   checker's environment gives it); there is no turning gait yet (issue 14), so TURN rolls;
+   checker's environment gives it); in TURN the host runs the turning gait (`sim.turning`,
+   roll twist `TURN_GAMMA` with the counter-balance; `sim.scenarios.turn` measures it);
 5. after `ROLL_SECONDS` a ROLL command; `ROLL_SECONDS` later the run ends.
 
 Each phase has a deadline (`PHASE_BOUND`, or the recovery's bound from `sim.scenarios.recover`);
@@ -31,7 +32,8 @@ from typing import Any
 import numpy as np
 
 from protocol.modes import Mode, Remote
-from sim.gaits import DEFAULT_GAIT
+from sim.gaits import DEFAULT_GAIT, default_theta
+from sim.layout import superbot_layout
 from sim.model import ModuleParams
 from sim.scenarios.config import RecordConfig, ScenarioConfig, ScenarioError
 from sim.scenarios.engine import Engine
@@ -45,8 +47,18 @@ from sim.scenarios.hosted import (
 from sim.scenarios.program import program_setup
 from sim.scenarios.recover import time_bound
 from sim.trajectory import axle_of
+from sim.turning import turning_mapping
 
-__all__ = ["PHASES", "PUSH", "ROLL_SECONDS", "CompleteResult", "ScenarioError", "Script", "run"]
+__all__ = [
+    "PHASES",
+    "PUSH",
+    "ROLL_SECONDS",
+    "TURN_GAMMA",
+    "CompleteResult",
+    "ScenarioError",
+    "Script",
+    "run",
+]
 
 ROLL_SECONDS = 3.0
 """How long each rolling phase lasts, simulated seconds."""
@@ -55,6 +67,9 @@ PUSH = 5.0
 --push 5` knocks a standing one over); ``n / 6`` times it for ``n`` modules."""
 PHASE_BOUND = 10.0
 """Seconds a phase other than the recovery may take to reach its goal."""
+TURN_GAMMA = 5.0
+"""The twist of the TURN phase, degrees: six rigidly docked modules turn at 5 with the
+counter-balance without falling (docs/findings.md, *Turning (simulation)*)."""
 PHASES = ("start", "roll", "push", "recover", "roll again", "turn", "roll on command", "done")
 
 
@@ -210,7 +225,8 @@ def run(
         params=_replace_torque(base, setup.torque),
         gui=gui,
     )
-    engine, _ = hosted_engine(config, setup, gait=gait)
+    turn = turning_mapping(modules, default_theta(modules), superbot_layout(), gamma=TURN_GAMMA)
+    engine, _ = hosted_engine(config, setup, gait=gait, turn_gait=turn)
     with engine:
         watch = Watch(setup, module_length=2 * engine.loop.layout.geometry.k)
         script = Script(watch, recovery_bound, PUSH * modules / 6 if impulse is None else impulse)

@@ -44,7 +44,7 @@ def test_the_loop_rolls_is_knocked_flat_stands_up_and_obeys_turn_and_roll(
         "end",
     ]
     assert list(result.modes_seen) == ["IDLE", "ROLL", "RECOVERY", "TURN"]
-    for phase in ("roll again", "turn", "roll on command"):  # TURN rolls: no turning gait yet
+    for phase in ("roll again", "turn", "roll on command"):  # TURN turns by gamma 5 and rolls on
         assert result.distances[phase] > 1.0  # over a metre in 3 s
     assert result.time_to_stand is not None and result.time_to_stand < 45.0
     assert plot.stat().st_size > 0
