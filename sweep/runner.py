@@ -147,9 +147,13 @@ def run_sweep(
         interrupted()  # further Ctrl-C are ignored while the partial report is written
         summary.interrupted = True
         raise
+    except SweepError:
+        store.discard()  # no scheduler answered: nothing ran, nothing is left behind
+        raise
     finally:
         summary.wall = time.perf_counter() - start
-        progress.update(final=True)
+        if summary.finished or summary.interrupted or not todo:
+            progress.update(final=True)
     return summary
 
 

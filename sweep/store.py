@@ -17,6 +17,7 @@ done when its latest row is ``ok``, or ``stopped`` under the same limits; others
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
@@ -94,6 +95,8 @@ class Store:
     study: Study
     rows: dict[str, dict[str, Any]]
     """The latest row of every cell in the file, by key."""
+    created: bool = False
+    """Whether `open` created the folder (`discard` removes it again)."""
 
     @property
     def path(self) -> Path:
@@ -112,6 +115,7 @@ class Store:
                     f"--out {folder}: holds a sweep of study {found.name}, not "
                     f"{sweep.study.name}: give another folder"
                 )
+        created = not folder.exists()
         try:
             folder.mkdir(parents=True, exist_ok=True)
             meta.write_text(json.dumps({"study": sweep.study.name, "sweep": sweep.name}) + "\n")
@@ -120,9 +124,18 @@ class Store:
             raise SweepError(
                 f"--out {folder}: cannot write there ({err.strerror or err})"
             ) from None
-        store = cls(folder, sweep.study, {})
+        store = cls(folder, sweep.study, {}, created)
         store._prepare()
         return store
+
+    def discard(self) -> None:
+        """Remove the folder `open` created, when no cell was written (a run that could not
+        start leaves nothing behind)."""
+        if self.created and not self.rows:
+            for name in (RESULTS, META, TEXT):
+                (self.folder / name).unlink(missing_ok=True)
+            with contextlib.suppress(OSError):
+                self.folder.rmdir()
 
     def _prepare(self) -> None:
         header = list(columns(self.study))

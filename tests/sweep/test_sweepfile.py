@@ -15,54 +15,58 @@ SWEEPS = Path(__file__).resolve().parents[2] / "sweeps"
 GOOD = 'study = "timeout-table"\n[grid]\nmodules = [3, 4]\ndelay = 1\n'
 
 
-@pytest.mark.parametrize(
-    ("text", "says"),
-    [
-        (
-            'study = "timeout-tables"\n[grid]\nmodules = 3\ndelay = 1\n',
-            "unknown study 'timeout-tables'",
-        ),
-        ('study = "timeout-table"\n[grid]\nmodules = 3\ndelays = 1\n', "unknown field 'delays'"),
-        (
-            'study = "timeout-table"\n[grid]\nmodules = 3\ndelay = "one"\n',
-            "delay must be an integer",
-        ),
-        (
-            'study = "timeout-table"\n[grid]\nmodules = 11\ndelay = 1\n',
-            "modules must be at most 10",
-        ),
-        ('study = "timeout-table"\n[grid]\n', "grid is empty"),
-        ('study = "timeout-table"\n', "no [grid]"),
-        ('study = "timeout-table"\n[grid]\nmodules = []\ndelay = 1\n', "modules is an empty list"),
-        ('study = "timeout-table"\n[grid]\nmodules = "5..3"\ndelay = 1\n', "range '5..3' is empty"),
-        ('study = "timeout-table"\n[grid]\nmodules = 3\n', "no value for delay"),
-        (
-            'study = "timeout-table"\nseeds = [1]\n[grid]\nmodules = 3\ndelay = 1\n',
-            "takes no seeds",
-        ),
-        (
-            'study = "timeout-table"\nowner = 1\n[grid]\nmodules = 3\ndelay = 1\n',
-            "unknown key 'owner'",
-        ),
-        (GOOD + "[limits]\nmax_hours = 1\n", "unknown limit 'max_hours'"),
-        (GOOD + "[limits]\nmax_seconds = -1\n", "max_seconds must be a positive"),
-        (
-            'study = "loop-verdicts"\n[grid]\nmodules = 4\ndelay = 1\nreading = "all"\n'
-            "configuration = 14\n",
-            "configuration 14 is out of range",
-        ),
-        (
-            'study = "loop-verdicts"\n[grid]\nmodules = 4\ndelay = 1\nreading = "papr"\n',
-            "reading must be one of",
-        ),
-        ('study = "recover"\n[grid]\nmodules = 7\nside = "left"\n', "modules must be even"),
-        (
-            'study = "ac-pass"\n[grid]\nmodules = 2\nperiod = 1\ndelay = 1\noriented = 1\n',
-            "oriented must be true or false",
-        ),
-        ("study = [\n", "not valid TOML"),
-    ],
-)
+MALFORMED = [
+    (
+        'study = "timeout-tables"\n[grid]\nmodules = 3\ndelay = 1\n',
+        "unknown study 'timeout-tables'",
+    ),
+    ('study = "timeout-table"\n[grid]\nmodules = 3\ndelays = 1\n', "unknown field 'delays'"),
+    (
+        'study = "timeout-table"\n[grid]\nmodules = 3\ndelay = "one"\n',
+        "delay must be an integer",
+    ),
+    (
+        'study = "timeout-table"\n[grid]\nmodules = 11\ndelay = 1\n',
+        "modules must be at most 10",
+    ),
+    ('study = "timeout-table"\n[grid]\n', "grid is empty"),
+    ('study = "timeout-table"\n', "no [grid]"),
+    ('study = "timeout-table"\n[grid]\nmodules = []\ndelay = 1\n', "modules is an empty list"),
+    ('study = "timeout-table"\n[grid]\nmodules = "5..3"\ndelay = 1\n', "range '5..3' is empty"),
+    ('study = "timeout-table"\n[grid]\nmodules = 3\n', "no value for delay"),
+    (
+        'study = "timeout-table"\nseeds = [1]\n[grid]\nmodules = 3\ndelay = 1\n',
+        "takes no seeds",
+    ),
+    (
+        'study = "timeout-table"\nowner = 1\n[grid]\nmodules = 3\ndelay = 1\n',
+        "unknown key 'owner'",
+    ),
+    (GOOD + "[limits]\nmax_hours = 1\n", "unknown limit 'max_hours'"),
+    (GOOD + "[limits]\nmax_seconds = -1\n", "max_seconds must be a positive"),
+    (
+        'study = "loop-verdicts"\n[grid]\nmodules = 4\ndelay = 1\nreading = "all"\n'
+        "configuration = 14\n",
+        "configuration 14 is out of range",
+    ),
+    (
+        'study = "loop-verdicts"\n[grid]\nmodules = 4\ndelay = 1\nreading = "papr"\n',
+        "reading must be one of",
+    ),
+    ('study = "recover"\n[grid]\nmodules = 7\nside = "left"\n', "modules must be even"),
+    (
+        'study = "ac-pass"\n[grid]\nmodules = 2\nperiod = 1\ndelay = 1\noriented = 1\n',
+        "oriented must be true or false",
+    ),
+    ("study = [\n", "not valid TOML"),
+]
+"""Sweep files and what their one-line refusal says."""
+
+CLI = {0, 1, 2, 4, len(MALFORMED) - 1}
+"""Through ``rolltrack``: unknown study, unknown field, bad value, empty grid, not TOML."""
+
+
+@pytest.mark.parametrize(("text", "says"), [m for i, m in enumerate(MALFORMED) if i in CLI])
 def test_a_malformed_sweep_file_is_one_line_naming_the_field_exit_2(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, says: str
 ) -> None:
@@ -78,6 +82,14 @@ def test_a_malformed_sweep_file_is_one_line_naming_the_field_exit_2(
     assert not out.exists()  # refused before any work
 
 
+@pytest.mark.parametrize(("text", "says"), MALFORMED)
+def test_every_malformed_sweep_file_is_refused_naming_the_field(text: str, says: str) -> None:
+    with pytest.raises(SweepError) as refused:
+        parse(text, name="bad.toml")
+    message = str(refused.value)
+    assert message.startswith("bad.toml: ") and says in message and "\n" not in message
+
+
 def test_a_missing_file_and_bad_flags_are_one_line_exit_2(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -89,10 +101,12 @@ def test_a_missing_file_and_bad_flags_are_one_line_exit_2(
         ["sweep", "run", str(good), "--workers", "1", "--scheduler", "tcp://127.0.0.1:1"],
         ["sweep", "run", str(good), "--out", str(good)],
         ["sweep", "report", str(tmp_path / "nowhere")],
+        ["sweep", "run", str(good), "--scheduler", "no address", "--out", str(tmp_path / "x")],
     ):
         assert main(words) == 2, words
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("rolltrack: error: "), (words, err)
+    assert not (tmp_path / "x").exists()  # a scheduler that cannot answer: nothing left behind
 
 
 def test_an_output_folder_of_another_study_is_refused(tmp_path: Path) -> None:
