@@ -486,6 +486,77 @@ class System:
             raise ValueError(f"{action} is not enabled in {self.describe_state(key)}")
         return self._plain_next(self.decode(key), action)
 
+    # -- the safety fast path: next keys only ---------------------------------------------------
+    def next_keys(self, key: Key) -> list[Key] | None:
+        """Every next key, action by action (each action's own duplicates merged), in the
+        order of `successors`: its keys without actions or probabilities, so no `Fraction`
+        is made. For safety checks (`protocol.checker.bfs.explore` without edges). None when
+        a subclass changes `successors`, or a random walk samples outcomes."""
+        if not self._plain() or self.sampler is not None:
+            return None
+        return [k for keys in self._keys_by_action(self.decode(key)) for k in keys]
+
+    def _keys_by_action(self, vec: list[int]) -> list[list[Key]]:
+        out: list[list[Key]] = []
+        n, net = self.n, self.network
+        simple = net.order is Order.FIFO and not net.lossy and not net.duplicating
+        if simple:
+            for ch in range(self.channels):
+                if vec[n + ch] != EMPTY:
+                    out.append(self._deliver_keys(vec, ch))
+        else:
+            slow: list[tuple[Action, Branches]] = []
+            self._channel_actions(vec, slow)
+            out += [[k for _, k in b] for _, b in slow]
+        if self.ticks and not net.timed:
+            sensed = None if self._sensor is None else vec[self._sensor]
+            memo = self._step_memo
+            for m in range(n):
+                if vec[m] > NOT_STARTED_ID:
+                    step = (vec[m], TICK, sensed)
+                    outs = memo.get(step) or self._step(*step)
+                    out.append(self._outcome_keys(vec, m, outs))
+        rest: list[tuple[Action, Branches]] = []
+        if self.ticks and net.timed:
+            self._tick_actions(vec, rest)
+        if self.startup is Startup.INTERLEAVED:
+            for m in range(n):
+                if vec[m] == NOT_STARTED_ID:
+                    rest.append(
+                        (
+                            Action(ActionKind.START, m),
+                            self._plain_next(vec, Action(ActionKind.START, m)),
+                        )
+                    )
+        if not self.environment.quiet:
+            self._environment_actions(vec, rest)
+        out += [[k for _, k in b] for _, b in rest]
+        return out
+
+    def _outcome_keys(self, vec: list[int], m: int, outs: tuple[StepOut, ...]) -> list[Key]:
+        """The keys after module ``m`` takes each outcome (merged, first occurrence kept)."""
+        if len(outs) == 1:
+            return [self._pack_or_overflow(self._certain(vec, m, outs[0]))]
+        return list(dict.fromkeys(self._pack_or_overflow(self._certain(vec, m, o)) for o in outs))
+
+    def _deliver_keys(self, vec: list[int], ch: int) -> list[Key]:
+        """`_deliver` of a FIFO channel's head, keys only."""
+        slot = n_slot = self.n + ch
+        popped = self._pop_memo.get((vec[slot], 0)) or self._pop(vec[slot], 0)
+        entry, rest = popped
+        m = self._dst[ch].module
+        sid = vec[m]
+        if sid <= NOT_STARTED_ID:
+            return [k for _, k in self._deliver(vec, ch, 0)]
+        mid = entry[0] if self.network.timed else entry
+        arg = (int(self._dst[ch].port), mid)
+        outs = self._step_memo.get((sid, RECEIVE, arg)) or self._step(sid, RECEIVE, arg)
+        saved, vec[n_slot] = vec[n_slot], rest
+        try:
+            return self._outcome_keys(vec, m, outs)
+        finally:
+            vec[n_slot] = saved
+
     def _plain(self) -> bool:
         """Whether `successors` is this class's own composition of System's pieces."""
         return type(self).successors is System.successors

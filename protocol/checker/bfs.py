@@ -234,6 +234,14 @@ class _Run:
     ) -> None:
         self.model, self.props, self.graph, self.symmetry = model, props, graph, symmetry
         self.por = reduction
+        # The safety fast path: next keys only (no actions, no probabilities) when nothing
+        # needs the edges and the model offers them (`protocol.system.System.next_keys`).
+        # Looked up on the class: a wrapper (`protocol.checker.reduce.Scheduled`) that delegates
+        # unknown attributes must not lend its model's unrestricted next keys.
+        fast = model.next_keys if hasattr(type(model), "next_keys") else None  # type: ignore[attr-defined]
+        self.fast: Callable[[Key], list[Key] | None] | None = (
+            fast if fast is not None and reduction is None and not graph.keep_edges else None
+        )
         self.discoveries: dict[str, Discovery] = {}
         self.labels = {
             p.name: bytearray() for p in props if p.kind.liveness or p.kind is Kind.DEADLOCK
@@ -306,7 +314,28 @@ class _Run:
         successors, _ = self.por.reduce(key, later if self.por.proviso else None)
         return successors
 
+    def _add_all(self, i: int, nexts: list[Key], canon: Callable[[Key], Key]) -> int:
+        """Store the next keys of state ``i`` (the fast path: no edges are kept)."""
+        graph = self.graph
+        index, keys, parents = graph.index, graph.keys, graph.parent
+        if not nexts and graph.keys[i] != OVERFLOW:
+            self.terminal.append(i)
+        sym = self.symmetry is not None
+        for raw in nexts:
+            nxt = canon(raw) if sym else raw
+            if nxt not in index:
+                index[nxt] = len(keys)
+                keys.append(nxt)
+                parents.append(i)
+                self.label(len(keys) - 1)
+        return len(nexts)
+
     def expand(self, i: int, canon: Callable[[Key], Key]) -> int:
+        if self.fast is not None:
+            key = self.graph.keys[i]
+            nexts = self.fast(key) if key != OVERFLOW else []
+            if nexts is not None:
+                return self._add_all(i, nexts, canon)
         graph, model = self.graph, self.model
         key = graph.keys[i]
         count = 0

@@ -97,6 +97,18 @@ class Abstracted(System):
         (the contract above), so actions commute in the quotient when they do in the model."""
         return system_vocabulary(self)
 
+    def next_keys(self, key: Key) -> list[Key] | None:
+        """`System.next_keys`, each key replaced by its representative (merged per action)."""
+        if self.sampler is not None:
+            return None
+        out: list[Key] = []
+        for keys in self._keys_by_action(self.decode(key)):
+            if len(keys) == 1:
+                out.append(self.represent(keys[0]))
+            else:
+                out += dict.fromkeys(self.represent(k) for k in keys)
+        return out
+
     def actions(self, key: Key) -> list[Action]:
         """The actions enabled in the representative ``key`` (those of `System`)."""
         return self._plain_actions(self.decode(key))

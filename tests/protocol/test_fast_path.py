@@ -1,0 +1,67 @@
+"""The safety fast path (`System.next_keys`) lists exactly the keys `successors` lists.
+
+Explored without it and with it, every model gives the same states, transitions and
+verdicts (the pinned counts of the other tests run through it); here, state by state, the
+keys agree with `successors` on plain, abstracted, timed, interleaved, lossy and changing
+models, and a one-scheduler wrapper never borrows its model's unrestricted keys.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from protocol.checker import explore
+from protocol.checker.model import OVERFLOW
+from protocol.checker.reduce import Abstracted, Scheduled
+from protocol.system import System
+from tests.quality.test_partial_order import build
+
+MODELS = [
+    "election -n 3",
+    "election -n 3 --variant no-rounds-non-fifo",
+    "token-ring -n 3 --variant duplicating",
+    "mutex",
+    "coins -n 3",
+    "loop -n 3",
+    "ringsize -n 3",
+    "ac -n 3",
+    "election -n 3 --network unordered",
+    "token-ring -n 3 --network lossy,capacity=2",
+]
+
+
+def _keys(system: System, key: object) -> list[object]:
+    return [k for _, branches in system.successors(key) for _, k in branches]
+
+
+@pytest.mark.parametrize("argv", MODELS)
+def test_next_keys_are_the_keys_of_successors(argv: str) -> None:
+    system, props = build(argv)
+    exp = explore(system, props)
+    fast = 0
+    for key in exp.graph.keys:
+        if key == OVERFLOW:
+            continue
+        found = system.next_keys(key)
+        if found is not None:
+            fast += 1
+            assert found == _keys(system, key)
+    # A subclass with its own successors (the loop's oracle) takes the full path.
+    offered = system._plain() or type(system).successors is Abstracted.successors
+    assert fast == (len([k for k in exp.graph.keys if k != OVERFLOW]) if offered else 0)
+
+
+def test_the_fast_path_gives_the_counts_of_the_full_path() -> None:
+    system, props = build("election -n 4")
+    fast = explore(system, props)
+    slow = explore(system, props, edges=True)  # edges kept: the full path
+    assert (len(fast.graph), fast.transitions) == (len(slow.graph), slow.transitions)
+    assert {k: d.status for k, d in fast.discoveries.items()} == {
+        k: d.status for k, d in slow.discoveries.items()
+    }
+
+
+def test_a_one_scheduler_wrapper_does_not_take_the_fast_path() -> None:
+    system, props = build("election -n 3")
+    one = explore(Scheduled(system), props)
+    assert len(one.graph) < len(explore(system, props).graph)
