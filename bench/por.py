@@ -5,6 +5,9 @@ or the one property named) twice, without and with ``--reduction por``, and prin
 and seconds of each and the ratios (unreduced / reduced: above 1 is a gain). Verdicts are
 compared on every row (``same``). With ``--symmetry`` both runs are rotation-reduced too, so
 the ratio is what the partial-order reduction adds on top of symmetry.
+
+Then the safety fast path (`protocol.system.System.next_keys`: next keys without actions or
+`Fraction` s) against the full successors on the same models, unreduced, in the same run.
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from protocol.checker import check
+from protocol.checker import check, explore
 from protocol.checker.properties import Property
 from protocol.system import System
 from specs import commands
@@ -68,6 +71,34 @@ def main() -> None:
             f"{label:<44} {'yes' if sym else 'no':<4} {full.states:>9,} {red.states:>9,} "
             f"{full.states / red.states:>5.2f}x {full_s:>6.2f} {red_s:>6.2f} "
             f"{full_s / red_s:>5.2f}x  {same}"
+        )
+    fast_path()
+
+
+FAST_ROWS: list[tuple[str, str | None, bool]] = [
+    ("election -n 5 --ids 3", "at most one leader", False),
+    ("election -n 5 --ids 3", "at most one leader", True),
+    ("election -n 4", None, False),
+]
+
+
+def fast_path() -> None:
+    print(
+        f"{'fast path: model':<44} {'sym':<4} {'states':>9} {'full/s':>9} {'fast/s':>9} {'ratio':>6}"
+    )
+    for argv, only, sym in FAST_ROWS:
+        from protocol.checker import Symmetry
+
+        rates = []
+        for fast in (False, True):
+            system, props = build(argv, only)
+            start = time.perf_counter()
+            exp = explore(system, props, symmetry=Symmetry(system) if sym else None, fast=fast)
+            rates.append(len(exp.graph) / (time.perf_counter() - start))
+        label = argv + (f" [{only}]" if only else "")
+        print(
+            f"{label:<44} {'yes' if sym else 'no':<4} {len(exp.graph):>9,} {rates[0]:>9,.0f} "
+            f"{rates[1]:>9,.0f} {rates[1] / rates[0]:>5.2f}x"
         )
 
 

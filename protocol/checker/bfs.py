@@ -142,6 +142,7 @@ def explore(
     edges: bool | None = None,
     progress: Callable[[int, int], None] | None = None,
     reduction: PartialOrder | None = None,
+    fast: bool = True,
 ) -> Exploration:
     """Breadth-first search of ``model``; safety properties are decided on the way.
 
@@ -150,6 +151,9 @@ def explore(
     if none of its next states is the state itself or one found before it (numbered no
     later, so already expanded); otherwise the state is expanded fully.
 
+    ``fast`` (default) takes the model's ``next_keys`` when it has one and nothing needs
+    actions or probabilities (no edges kept, no reduction): the same states and counts.
+
     A bound (``bounds``, or a budget of the `protocol.guard.Guard` in force) stops the search
     with an incomplete exploration; Ctrl-C raises `protocol.guard.Interrupted` carrying it.
     """
@@ -157,7 +161,7 @@ def explore(
     keep_edges = any(p.kind.liveness for p in props) if edges is None else edges
     graph = StateGraph(edges=keep_edges)
     canon: Callable[[Key], Key] = symmetry.canonical if symmetry else (lambda k: k)
-    run = _Run(model, props, graph, symmetry, reduction)
+    run = _Run(model, props, graph, symmetry, reduction, fast=fast)
     start = time.perf_counter()
     for p, key in model.initial():
         i, new = graph.add(canon(key), -1)
@@ -231,6 +235,8 @@ class _Run:
         graph: StateGraph,
         symmetry: Symmetry | None,
         reduction: PartialOrder | None = None,
+        *,
+        fast: bool = True,
     ) -> None:
         self.model, self.props, self.graph, self.symmetry = model, props, graph, symmetry
         self.por = reduction
@@ -238,10 +244,9 @@ class _Run:
         # needs the edges and the model offers them (`protocol.system.System.next_keys`).
         # Looked up on the class: a wrapper (`protocol.checker.reduce.Scheduled`) that delegates
         # unknown attributes must not lend its model's unrestricted next keys.
-        fast = model.next_keys if hasattr(type(model), "next_keys") else None  # type: ignore[attr-defined]
-        self.fast: Callable[[Key], list[Key] | None] | None = (
-            fast if fast is not None and reduction is None and not graph.keep_edges else None
-        )
+        found = model.next_keys if hasattr(type(model), "next_keys") else None  # type: ignore[attr-defined]
+        usable = fast and reduction is None and not graph.keep_edges
+        self.fast: Callable[[Key], list[Key] | None] | None = found if usable else None
         self.discoveries: dict[str, Discovery] = {}
         self.labels = {
             p.name: bytearray() for p in props if p.kind.liveness or p.kind is Kind.DEADLOCK
