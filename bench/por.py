@@ -84,7 +84,8 @@ FAST_ROWS: list[tuple[str, str | None, bool]] = [
 
 def fast_path() -> None:
     print(
-        f"{'fast path: model':<44} {'sym':<4} {'states':>9} {'full/s':>9} {'fast/s':>9} {'ratio':>6}"
+        f"{'fast path: model':<44} {'sym':<4} {'states':>9} "
+        f"{'full/s':>9} {'fast/s':>9} {'ratio':>6}"
     )
     for argv, only, sym in FAST_ROWS:
         from protocol.checker import Symmetry
