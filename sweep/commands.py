@@ -102,8 +102,15 @@ def _run(args: argparse.Namespace) -> int:
         f"{summary.stopped} stopped by a limit, {summary.failed} failed; "
         f"{summary.wall:.1f} s ({summary.cell_seconds:.1f} s of cells) -> {out / 'results.csv'}"
     )
+    if summary.lost:
+        print(
+            f"sweep: {summary.lost} cells not run: the scheduler went away; run again to resume",
+            file=sys.stderr,
+        )
     if summary.failed:
         return EXIT_INTERNAL
+    if summary.lost:
+        return EXIT_STOPPED
     return EXIT_STOPPED if summary.stopped else EXIT_OK
 
 

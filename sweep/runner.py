@@ -12,7 +12,10 @@ cancels what is still running: the file holds every cell finished so far, comple
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
 import importlib
+import itertools
 import logging
 import signal
 import sys
@@ -47,6 +50,8 @@ class Summary:
     wall: float = 0.0
     cell_seconds: float = 0.0
     interrupted: bool = False
+    lost: int = 0
+    """Cells not run because the scheduler went away (not written: a re-run does them)."""
 
     @property
     def finished(self) -> int:
@@ -134,7 +139,7 @@ def run_sweep(
 
     try:
         with _term_as_interrupt():
-            _run_cells(
+            summary.lost = _run_cells(
                 todo,
                 sweep,
                 limits=limits,
@@ -166,13 +171,15 @@ def _run_cells(
     workers: int,
     scheduler: str | None,
     client: Any,
-) -> None:
+) -> int:
+    """Run ``todo``; the number of cells lost with the scheduler."""
     if todo and workers == 0 and client is None and scheduler is None:
         for cell in todo:
             record(cell, _serial(sweep, cell, limits))
     elif todo:
         with _client(client, scheduler, workers) as dask_client:
-            _distributed(dask_client, sweep, todo, limits, record)
+            return _distributed(dask_client, sweep, todo, limits, record)
+    return 0
 
 
 @contextmanager
@@ -204,35 +211,68 @@ def _distributed(
     todo: list[Cell],
     limits: str,
     record: Callable[[Cell, dict[str, Any]], None],
-) -> None:
-    as_completed = _distributed_module().as_completed
+) -> int:
+    """Run ``todo`` on ``client``'s cluster, a window of cells at a time; the number of cells
+    lost with the scheduler (cancelled: not written, so a re-run does them)."""
+    dist = _distributed_module()
     lim = sweep.limits
-    futures = {
-        client.submit(
-            run_cell,
-            sweep.study.name,
-            cell.config,
-            lim.max_seconds,
-            lim.max_memory,
-            limits,
-            pure=False,
-            key=f"{sweep.study.name}-{i}-{time.time_ns()}",
-        ): cell
-        for i, cell in enumerate(todo)
-    }
-    # with_results: the results are fetched on the client's loop as tasks finish, not one
-    # round trip each here
-    pending = as_completed(list(futures), with_results=True, raise_errors=False)
+    queue = iter(enumerate(todo))
+    futures: dict[Any, Cell] = {}
+    # with_results: results are fetched on the client's loop as tasks finish (not a round
+    # trip each here); a window of cells in flight keeps the scheduler's queue short, so a
+    # sweep of thousands of cells does not flood it on a busy machine
+    pending = dist.as_completed([], with_results=True, raise_errors=False)
+
+    def submit(count: int) -> None:
+        for i, cell in itertools.islice(queue, count):
+            future = client.submit(
+                run_cell,
+                sweep.study.name,
+                cell.config,
+                lim.max_seconds,
+                lim.max_memory,
+                limits,
+                pure=False,
+                key=f"{sweep.study.name}-{i}-{time.time_ns()}",
+            )
+            futures[future] = cell
+            pending.add(future)
+
+    window = _window(client)
+    submit(window)
+    lost = done = 0
     try:
         for future, value in pending:
-            cell = futures[future]
-            result = value if future.status == "finished" else _failure(value)
+            cell = futures.pop(future)
             future.release()
-            record(cell, result)
+            done += 1
+            if done % 100 == 0:
+                window = _window(client)  # workers may have joined or left
+            submit(window - len(futures))
+            if isinstance(value, dict) and "status" in value:
+                record(cell, value)
+            elif _cancelled(value, dist):
+                lost += 1
+            else:
+                record(cell, _failure(value))
     finally:
-        unfinished = [f for f in futures if not f.done()]
-        if unfinished:
-            client.cancel(unfinished)
+        if futures:
+            client.cancel(list(futures))
+    return lost + len(futures)
+
+
+def _window(client: Any) -> int:
+    """Cells kept in flight: two per worker thread, and a few more."""
+    try:
+        threads = sum(client.nthreads().values())
+    except Exception:  # a scheduler that went away: the loop will say so
+        threads = 1
+    return 2 * max(1, threads) + 4
+
+
+def _cancelled(value: Any, dist: Any) -> bool:
+    err = value[1] if isinstance(value, tuple) and len(value) == 3 else value
+    return isinstance(err, asyncio.CancelledError | concurrent.futures.CancelledError)
 
 
 def _failure(value: Any) -> dict[str, Any]:
@@ -285,8 +325,16 @@ def local_cluster(workers: int) -> Iterator[Any]:
         _quiet_close(local, cluster)
 
 
+TIMEOUTS = {"distributed.comm.timeouts.connect": "60s", "distributed.comm.timeouts.tcp": "120s"}
+"""Dask's comm timeouts, doubled and more: a worker or a scheduler starved of CPU by other work
+on a shared machine is slow, not gone."""
+
+
 def _distributed_module() -> Any:
-    """``distributed``, imported when a sweep first needs it (untyped: held as Any)."""
+    """``distributed``, imported when a sweep first needs it (untyped: held as Any), with the
+    comm timeouts of `TIMEOUTS`."""
+    dask: Any = importlib.import_module("dask")
+    dask.config.set(TIMEOUTS)
     return importlib.import_module("distributed")
 
 
