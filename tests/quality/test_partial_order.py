@@ -274,3 +274,22 @@ def test_the_cli_refuses_por_with_liveness_in_one_line(capsys: pytest.CaptureFix
     assert len(err.splitlines()) == 1 and "safety only" in err and "--safety-only" in err
     assert main(["check", "election", "-n", "3", "--reduction", "por", "--safety-only"]) == 0
     assert "por: ample sets in" in capsys.readouterr().out
+
+
+def test_a_reduced_trace_can_be_longer_than_the_shortest() -> None:
+    # Module 0 spins invisibly, module 1's tick breaks the property. The ample set {spin} is
+    # explored first, so the violation is found one step later than the shortest: a real
+    # trace, not a shortest one (on the suite's models the lengths happen to agree).
+    system = System(Topology.parse("n=2"), Role(), initial=[(("spin", 0), ("once", 0))])
+    props = [
+        always(
+            "once never done",
+            lambda v: not _once_done(v.modules[1]),
+            reads=Reads(modules=_once_done),
+        )
+    ]
+    full = check(system, props).discoveries["once never done"]
+    reduced = check(system, props, reduction="por").discoveries["once never done"]
+    assert full.trace is not None and reduced.trace is not None
+    assert (len(full.trace), len(reduced.trace)) == (1, 2)
+    assert_real(system, reduced.trace, False)
