@@ -95,8 +95,8 @@ def _verdicts(study: Study, rows: Sequence[Row]) -> str:
     out = []
     for (n, d), group in _by(rows, "modules", "delay").items():
         kinds = _kinds(group)
-        totals = Counter(str(r["kind"]) for r in group if r["reading"] == group[0]["reading"])
-        out.append(f"n = {n}, D = {d}: {sum(totals.values())} configurations checked")
+        checked = len({r["configuration"] for r in group})
+        out.append(f"n = {n}, D = {d}: {checked} configurations checked under some reading")
         out.append("")
         out.append("| reading | settles right | " + " | ".join(kinds) + " | states | s |")
         out.append("|---" * (len(kinds) + 4) + "|")

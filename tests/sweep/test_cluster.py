@@ -59,7 +59,7 @@ def test_the_report_prints_the_verdict_table_and_draws_its_grid(
     capsys.readouterr()
     assert main(["sweep", "report", str(tmp_path / "out")]) == 0
     table = capsys.readouterr().out
-    assert "n = 3, D = 1: 6 configurations checked" in table
+    assert "n = 3, D = 1: 6 configurations checked under some reading" in table
     assert "| paper | 1 of 6 |" in table and "| fixed | 6 of 6 |" in table
     assert (tmp_path / "out" / "plot.png").stat().st_size > 1000
 
