@@ -7,6 +7,7 @@ Short runs here; the sweep's cells (``docs/turning/sweep.json``) are re-derived 
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import subprocess
@@ -269,6 +270,62 @@ def test_sweep_weakened_motors_slow_the_turning_loop() -> None:
     assert _cell(6, 5.0, True, "soft")["falls"] == 1
 
 
+def test_sweep_eight_and_ten_modules() -> None:
+    """findings: rigid with the counter-balance, eight turn at gamma 5 without falling (-7.9
+    deg/m, +-0.1, at 0.99 m/s) and fall in 1 of 2 at gamma 10 and 20; ten fall in 1 of 2 at
+    gamma 5 (the other +5.8 deg/m) and in both at 10 and 20, none at 10 without the
+    counter-balance; with springs every run at gamma > 0 falls but one (eight, gamma 5)."""
+    eight = _cell(8, 5.0, True, "rigid")
+    assert eight["falls"] == 0
+    assert eight["deg_per_m_mean"] == pytest.approx(-7.9, abs=0.1)
+    assert eight["speed_mean"] == pytest.approx(0.99, abs=0.01)
+    assert [_cell(8, g, True, "rigid")["falls"] for g in (10.0, 20.0)] == [1, 1]
+    assert [_cell(10, g, True, "rigid")["falls"] for g in (5.0, 10.0, 20.0)] == [1, 2, 2]
+    assert _cell(10, 5.0, True, "rigid")["deg_per_m_mean"] == pytest.approx(5.8, abs=0.1)
+    assert _cell(10, 10.0, False, "rigid")["falls"] == 0
+    soft = [
+        r
+        for r in _sweep()["rows"]
+        if r["modules"] > 6 and r["connectors"] == "soft" and r["gamma"] > 0
+    ]
+    assert sum(1 for r in soft if not r["fell"]) == 1
+
+
+def test_sweep_soft_connectors_roll_slower_and_drift_more() -> None:
+    """findings: at gamma 0 six soft modules roll at 0.31 m/s against 0.62 rigid and drift
+    1.4 deg/m (mean, +-0.1)."""
+    soft, rigid = _cell(6, 0.0, True, "soft"), _cell(6, 0.0, True, "rigid")
+    assert soft["speed_mean"] == pytest.approx(0.31, abs=0.01)
+    assert rigid["speed_mean"] == pytest.approx(0.62, abs=0.01)
+    assert soft["deg_per_m_mean"] == pytest.approx(1.4, abs=0.1)
+
+
+def test_sweep_weakened_motors_do_not_save_gamma_10() -> None:
+    """findings: at gamma 10 with half the torque, rigid falls 2 of 3 (as at full torque), soft
+    3 of 3."""
+    assert _cell(6, 10.0, True, "rigid", weak=True)["falls"] == 2
+    assert _cell(6, 10.0, True, "rigid")["falls"] == 2
+    assert _cell(6, 10.0, True, "soft", weak=True)["falls"] == 3
+
+
+def test_a_rolling_module_reads_tipping_in_about_two_samples_in_five(tmp_path: Path) -> None:
+    """findings: while six modules roll, a module reads TIPPING (its reading outside 0.5-1.5 g)
+    in about 40 % of the samples (20 a second; between 25 and 55 % here, every module)."""
+    table = tmp_path / "roll.csv"
+    result = run(modules=6, gamma=0.0, seconds=3.0, csv=table)
+    assert result.rolling_at is not None
+    with table.open() as f:
+        rows = [r for r in csv.DictReader(f) if float(r["t"]) > result.rolling_at]
+    for m in range(6):
+        share = sum(1 for r in rows if r[f"m{m}_orientation"] == "tipping") / len(rows)
+        assert 0.25 <= share <= 0.55, (m, share)
+
+
+def _lag(result: TurnResult) -> float:
+    assert result.turning_at is not None and result.commanded_at is not None
+    return result.turning_at - result.commanded_at
+
+
 # -- long: re-derive committed cells ------------------------------------------------------------
 @pytest.mark.long
 @pytest.mark.parametrize(
@@ -298,7 +355,11 @@ def test_long_over_a_rolling_cycle_the_papers_program_switches_mid_fall_after_ev
 ):
     """findings: TURN at 8 moments 50 ms apart (gamma 5, rigid): the paper's program switched
     1 to 4 modules mid-fall after every command (22 in all), the fixed one none; no run fell."""
-    counts = tally(late_study(gamma=5.0, connectors="rigid"))
+    results = late_study(gamma=5.0, connectors="rigid")
+    counts = tally(results)
+    lags = {k: [_lag(r) for r in rs] for k, rs in results.items()}
+    assert all(lag == pytest.approx(1 / 30) for lag in lags["paper"])  # one control period
+    assert all(0.06 <= lag <= 0.37 for lag in lags["fixed"])  # findings: 67-367 ms
     assert counts["paper"] == {
         "runs": 8,
         "runs_switched_mid_fall": 8,
