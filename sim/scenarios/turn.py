@@ -65,7 +65,6 @@ START_BOUND = 10.0
 class _Watch:
     """Follows the run after every control step: modes, the command, a fall, the loads."""
 
-    modules: int
     seconds: float
     command_at: float | None
     weak: float | None
@@ -75,7 +74,6 @@ class _Watch:
     commanded: float | None = None
     turning: float | None = None
     fell: float | None = None
-    late: bool = False
     loads: dict[str, list[float]] = field(default_factory=lambda: {"roll": [], "turn": []})
 
     def __call__(self, engine: Engine) -> None:
@@ -252,7 +250,7 @@ def run(
             engine.before_step(lambda e: springs.apply())
         weak = setup.torque * WEAK_TORQUE if weak_motors else None
         lead = LEAD + float(np.random.default_rng(seed).uniform()) * PHASE_SPREAD
-        watch = _Watch(modules, seconds, command_at, weak, springs, lead)
+        watch = _Watch(seconds, command_at, weak, springs, lead)
         engine.watch(watch)
         stats = engine.run(write=False)
         result = _result(
