@@ -57,6 +57,8 @@ SETTLE = 1.0
 """Seconds after the command before the heading is measured (the switch and one landing)."""
 FALL_TILT_DEG = 45.0
 """The loop has fallen once its axle tilts beyond this (as `sim.scenarios.roll` counts it)."""
+SHORT_FIT = 4.0
+"""Seconds of heading below which the rate is flagged as noisy in the text report."""
 START_BOUND = 10.0
 """Seconds the program may take to roll from power-up."""
 
@@ -179,6 +181,10 @@ class TurnResult:
         if self.commanded_at is None:
             return head + "\nthe loop never rolled: no TURN command was sent"
         radius = "straight" if math.isinf(self.radius) else f"{self.radius:.2f} m"
+        if self.measured_seconds < SHORT_FIT:
+            radius += (
+                " (a short fit: the heading wobbles 10-20 deg a cycle; ask for more --seconds)"
+            )
         fell = "no fall" if self.fell_at is None else f"FELL at {self.fell_at:.2f} s"
         return "\n".join(
             [
