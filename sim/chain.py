@@ -33,7 +33,7 @@ from sim.layout import ModuleLayout, superbot_layout
 from sim.model import Loop, ModuleParams, SuperBotModule
 from sim.world import World
 
-__all__ = ["CAPTURE", "STRAIGHT", "EndSeeker", "Side", "build_chain", "end_gap", "free_ends"]
+__all__ = ["CAPTURE", "STRAIGHT", "EndSeeker", "Side", "build_chain", "free_ends"]
 
 Side = Literal["left", "right"]
 """The faces a snake lies on."""
@@ -83,19 +83,6 @@ def build_chain(
 def free_ends(loop: Loop) -> list[End]:
     """Every FRONT or BACK face with nothing docked to it."""
     return [End(i, p) for i in range(len(loop)) for p in ENDS if loop.neighbour(End(i, p)) is None]
-
-
-def end_gap(loop: Loop) -> float | None:
-    """The distance between the two closest free end faces of different modules, m (None if
-    fewer than two are free)."""
-    ends = free_ends(loop)
-    gaps = [
-        alignment(loop.world, _face(loop, a), _face(loop, b)).distance
-        for x, a in enumerate(ends)
-        for b in ends[x + 1 :]
-        if a.module != b.module
-    ]
-    return min(gaps, default=None)
 
 
 def _face(loop: Loop, end: End) -> Face:

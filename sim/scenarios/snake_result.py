@@ -77,8 +77,8 @@ class SnakeResult:
         ]
         for name in PHASES:
             spent = self.phases[name]
-            took = "-" if spent is None else f"{spent:.2f} s"
-            rows.append((f"  {name}", f"{took:>8}  (done at {at(self.events[name])})"))
+            shown = "-" if spent is None else f"{spent:.2f} s  (done at {at(self.events[name])})"
+            rows.append((f"  {name}", shown))
         who = "none elected" if self.leader is None else f"module {self.leader}"
         rows += [
             ("power-up to rolling", at(self.time_to_roll)),

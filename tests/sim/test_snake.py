@@ -137,7 +137,7 @@ def test_six_module_snakes_close_stand_and_roll_from_either_side_straight_or_ben
     rows = snake_sweep(grid(6, sides=("left", "right"), bends=(0.0, 15.0), seeds=(0, 1, 2)))
     found = summarise(rows)
     assert found["successes"] == found["runs"] == 12
-    assert all(r["docks"] == 1 and r["sizes"] == [6] * 6 for r in rows)
+    assert all(r["docks"] == 1 and list(r["sizes"]) == [6] * 6 for r in rows)
     curl, recover = found["phases"]["curl"], found["phases"]["recover"]
     assert curl is not None and CURL_DONE[0] <= curl[1] and curl[2] <= CURL_DONE[1]
     assert recover is not None and RECOVER_REPAIRED[0] <= recover[1]
