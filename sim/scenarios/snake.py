@@ -14,7 +14,8 @@ go IDLE -> RECOVERY, the hop-counted sequence stands the loop up and the gait ro
 `sim.scenarios.phases` times each phase.
 
 **Success**: the ends docked, the loop stood and then rolled a module length (2k) from where
-it stood, within the bound: `recover.time_bound` plus the curl's ramp and `CURL_SLACK`.
+it stood, within the bound (`recover.time_bound` plus the curl's ramp and `CURL_SLACK`), and
+at the end every module is in a moving mode and the loop's axle within 45° of horizontal.
 """
 
 from __future__ import annotations
@@ -135,7 +136,9 @@ def run(
         stats = engine.run(write=False)
         events = phases.events(watch.stood, watch.rolled)
         tilt = engine.recorder.tilts[-1]
+        rolling = all(m is not None and m.moving for m in watch.modes)  # at the end
         success = bool(seeker.docked) and watch.rolled is not None and watch.rolled <= bound
+        success = success and rolling and tilt <= 45.0
         result = SnakeResult(
             modules=modules,
             side=side,
@@ -146,7 +149,7 @@ def run(
             curl_into=cmd.modules,
             curl_seconds=curl_seconds,
             capture=_capture_text(capture),
-            success=success and tilt <= 45.0,
+            success=success,
             closed=bool(seeker.docked),
             closest_gap=seeker.closest,
             latch_axis_deg=None if seeker.latch is None else seeker.latch.axis_deg,

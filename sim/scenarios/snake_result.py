@@ -112,4 +112,6 @@ class SnakeResult:
             return f"the snake's ends never came within the capture range ({self._ends()})"
         if self.events["recover"] is None:
             return "the loop closed but did not stand up within the bound"
-        return "the loop stood but did not roll a module length within the bound"
+        if self.events["roll"] is None:
+            return "the loop stood but did not roll a module length within the bound"
+        return "the loop rolled away but was not rolling at the end (fell again?)"
