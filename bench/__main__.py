@@ -15,6 +15,7 @@ BENCHMARKS: dict[str, str] = {
     "sim": "bench.sim",
     "sim-program": "bench.sim_program",
     "plans": "bench.plans",
+    "storm": "bench.storm",
     "sweep": "bench.sweep",
 }
 
