@@ -26,6 +26,8 @@ SEEDS = (0, 1, 2)
 MODULES = (6, 8, 10)
 GAMMAS = (0.0, 5.0, 10.0, 20.0)
 CONNECTORS = ("rigid", "soft")
+REFINE = (2.5, 7.5, 12.5, 15.0, 17.5)
+"""Further gammas for six rigid modules without the counter-balance: where turning ends."""
 
 Cell = tuple[int, float, bool, bool, str]
 """(modules, gamma, counter_balance, weak_motors, connectors)."""
@@ -39,6 +41,8 @@ def cells() -> Iterator[Cell]:
         yield (6, g, cb, False, c)
     for g, c in itertools.product(GAMMAS[1:3], CONNECTORS):
         yield (6, g, True, True, c)
+    for g in REFINE:
+        yield (6, g, False, False, "rigid")
     for n in MODULES[1:]:
         for g, c in itertools.product(GAMMAS, CONNECTORS):
             yield (n, g, True, False, c)

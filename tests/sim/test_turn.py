@@ -208,6 +208,18 @@ def test_sweep_rigid_without_counter_balance_turns_up_to_gamma_10_and_falls_at_2
     assert _cell(6, 10.0, False, "rigid")["deg_per_m_mean"] == pytest.approx(-11.7, abs=0.1)
 
 
+def test_sweep_gamma_7_5_turns_fastest_and_falling_starts_at_12_5() -> None:
+    """findings: six rigid modules without the counter-balance: no fall up to gamma 10, 2 of 3
+    at 12.5 and 15, 3 of 3 at 17.5; gamma 7.5 turns at -21.6 deg/m (+-0.1), every seed
+    between -18.7 and -24.2; gamma 2.5 at +0.6 (+-0.1)."""
+    falls = {g: _cell(6, g, False, "rigid")["falls"] for g in (2.5, 7.5, 12.5, 15.0, 17.5)}
+    assert falls == {2.5: 0, 7.5: 0, 12.5: 2, 15.0: 2, 17.5: 3}
+    assert _cell(6, 7.5, False, "rigid")["deg_per_m_mean"] == pytest.approx(-21.6, abs=0.1)
+    seeds = [_row((6, 7.5, False, False, "rigid"), s)["deg_per_m"] for s in (0, 1, 2)]
+    assert all(-24.2 - 0.05 <= v <= -18.7 + 0.05 for v in seeds)
+    assert _cell(6, 2.5, False, "rigid")["deg_per_m_mean"] == pytest.approx(0.6, abs=0.1)
+
+
 def test_sweep_the_counter_balance_does_not_help() -> None:
     """findings: with the counter-balance six rigid modules fall in 2 of 3 runs at gamma 10
     (none without it) and turn less at gamma 5 (-5.1 against -7.6 deg/m)."""
