@@ -371,9 +371,14 @@ class PartialOrder:
         else:
             enabled = system._plain_actions(vec)
         groups: dict[int, list[Action]] = {}
+        unknown = False
         for a in enabled:
-            groups.setdefault(self.index[transition_of(a)], []).append(a)
-        if len(groups) >= 2 and not self.blind:
+            t = self.index.get(transition_of(a))
+            if t is None:  # an action without a footprint: nothing is known to commute
+                unknown = True
+                break
+            groups.setdefault(t, []).append(a)
+        if len(groups) >= 2 and not self.blind and not unknown:
             overdue = -1
             if self.tick is not None and self.tick not in groups:
                 overdue = self._overdue(vec)

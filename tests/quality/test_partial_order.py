@@ -293,3 +293,15 @@ def test_a_reduced_trace_can_be_longer_than_the_shortest() -> None:
     assert full.trace is not None and reduced.trace is not None
     assert (len(full.trace), len(reduced.trace)) == (1, 2)
     assert_real(system, reduced.trace, False)
+
+
+def test_an_action_without_a_footprint_is_expanded_fully() -> None:
+    from protocol.checker.por import Vocabulary
+
+    class Unknown(System):
+        def por_vocabulary(self) -> Vocabulary:
+            return Vocabulary()
+
+    system = Unknown(Topology.parse("n=3"), Role(), initial=[(("once", 0),) * 3])
+    declared = [always("anything", lambda v: True, reads=Reads())]
+    assert check(system, declared, reduction="por").states == check(system, declared).states == 8
