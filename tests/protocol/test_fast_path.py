@@ -65,3 +65,40 @@ def test_a_one_scheduler_wrapper_does_not_take_the_fast_path() -> None:
     system, props = build("election -n 3")
     one = explore(Scheduled(system), props)
     assert len(one.graph) < len(explore(system, props).graph)
+
+
+@pytest.mark.parametrize("argv", MODELS)
+def test_actions_and_next_list_what_successors_lists(argv: str) -> None:
+    system, props = build(argv)
+    for key in explore(system, props).graph.keys:
+        if key != OVERFLOW:
+            split = [(a, system.next(key, a)) for a in system.actions(key)]
+            assert split == list(system.successors(key))
+
+
+@pytest.mark.parametrize("broadcast", [True, False])
+def test_the_environment_and_interleaved_starts_agree_too(broadcast: bool) -> None:
+    from protocol.network import Environment, Startup
+    from protocol.topology import Topology
+    from tests.quality.test_partial_order import Role
+
+    env = Environment(
+        attach=(),
+        crash=(0, 1),
+        crashes=1,
+        readings=("x",),
+        senses=1,
+        commands=("go",),
+        command_budget=1,
+        broadcast=broadcast,
+    )
+    system = System(
+        Topology.parse("0.B-1.F 1.B-2.F"), Role(), environment=env, startup=Startup.INTERLEAVED
+    )
+    keys = explore(system).graph.keys
+    assert len(keys) > 20
+    for key in keys:
+        if key != OVERFLOW:
+            split = [(a, system.next(key, a)) for a in system.actions(key)]
+            assert split == list(system.successors(key))
+            assert system.next_keys(key) == _keys(system, key)

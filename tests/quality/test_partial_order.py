@@ -20,7 +20,7 @@ import pytest
 
 from protocol.automaton import Automaton, AutomatonError, Event, Outcomes, Receive, Tick, stay
 from protocol.automaton import Send as SendEffect
-from protocol.checker import ReductionError, Result, always, check, eventually, explore
+from protocol.checker import ReductionError, Result, always, check, eventually, explore, sometimes
 from protocol.checker.model import OVERFLOW
 from protocol.checker.por import Footprint, PartialOrder
 from protocol.checker.properties import Kind, Property, Reads
@@ -305,3 +305,39 @@ def test_an_action_without_a_footprint_is_expanded_fully() -> None:
     system = Unknown(Topology.parse("n=3"), Role(), initial=[(("once", 0),) * 3])
     declared = [always("anything", lambda v: True, reads=Reads())]
     assert check(system, declared, reduction="por").states == check(system, declared).states == 8
+
+
+@pytest.mark.parametrize("broadcast", [True, False])
+def test_environment_actions_and_interleaved_starts_keep_the_verdicts(broadcast: bool) -> None:
+    from protocol.network import Environment, Startup
+
+    env = Environment(
+        crash=(0, 1),
+        crashes=1,
+        readings=("x",),
+        senses=1,
+        commands=("go",),
+        command_budget=1,
+        broadcast=broadcast,
+    )
+    system = System(
+        Topology.parse("0.B-1.F 1.B-2.F"), Role(), environment=env, startup=Startup.INTERLEAVED
+    )
+    props = [
+        always(
+            "module 2 never done",
+            lambda v: _once_done(v.modules[2]) != 1,
+            reads=Reads(modules=_once_done),
+        ),
+        sometimes(
+            "someone crashed",
+            lambda v: CRASHED in v.modules,
+            reads=Reads(modules=lambda s: s is CRASHED),
+        ),
+    ]
+    full, reduced = check(system, props), check(system, props, reduction="por")
+    assert {k: d.status for k, d in reduced.discoveries.items()} == {
+        k: d.status for k, d in full.discoveries.items()
+    }
+    assert labels(reduced, props) == labels(full, props)
+    assert reduced.states < full.states
