@@ -156,10 +156,11 @@ def test_at_their_plan_s_torque_eight_and_ten_module_snakes_stall_before_their_e
 
 
 @pytest.mark.long
-def test_with_16_n_m_joints_a_ten_module_snake_closes_stands_and_rolls() -> None:
-    r = run(modules=10, torque=16.0)
-    assert r.success and r.docks == 1 and r.sizes == (10,) * 10
-    assert r.events["elect"] is not None and r.events["elect"] < 8.0
+def test_with_16_n_m_joints_ten_module_snakes_close_stand_and_roll_from_either_side() -> None:
+    rows = snake_sweep(grid(10, sides=("left", "right"), seeds=(0, 1), torque=16.0))
+    assert summarise(rows)["successes"] == 4
+    assert all(r["docks"] == 1 and list(r["sizes"]) == [10] * 10 for r in rows)
+    assert all(r["events"]["elect"] - r["events"]["curl"] < 4.0 for r in rows)
 
 
 @pytest.mark.long
