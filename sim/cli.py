@@ -40,6 +40,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "specs.commands",
     "specs.analyze",
     "specs.export_cli",
+    "sim.commands.simulate",
     "kinematics.commands",
     "sim.commands.demo",
     "sim.commands.sim",
@@ -159,6 +160,7 @@ def _run(words: list[str], session: _Session) -> int:
     chain = parser_chain(parser, args)
     session.leaf = chain[-1]
     args.given_flags = given_flags(chain, words)
+    args.words = words  # what traces record, so `rolltrack replay` can rebuild the model
     bars = Bars()
     guard = Guard(
         max_memory_mb=_memory_budget(args),

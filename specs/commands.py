@@ -34,6 +34,7 @@ __all__ = [
     "INPUT_ERRORS",
     "MAX_DEADLINE",
     "MAX_TICKS",
+    "build_model",
     "network_from",
     "register",
     "topology_from",
@@ -191,9 +192,9 @@ def _validate(args: argparse.Namespace) -> None:
     network_from(args)  # validate --network and --delay even for models that fix their own
 
 
-def _honoured(args: argparse.Namespace, built: Built) -> None:
+def _honoured(args: argparse.Namespace, built: Built, name: str) -> None:
     """Refuse a typed --modules, --topology, --network or --delay the built model ignores."""
-    system, name = built.system, f"check {args.spec.name}"
+    system = built.system
     if given(args, "--modules") and system.n != args.modules:
         raise SpecError(f"{name} runs {system.n} modules: it takes no --modules {args.modules}")
     if given(args, "--topology") and system.topology != topology_from(args, system.topology):
@@ -225,10 +226,17 @@ def _describe(net: Network) -> str:
     return ",".join(words)
 
 
-def _check(args: argparse.Namespace) -> int:
+def build_model(args: argparse.Namespace, name: str | None = None) -> Built:
+    """The model of a ``check``/``simulate`` command line: flags validated, the model built,
+    and every typed flag it ignores refused (``name`` words the refusals)."""
     _validate(args)
     built: Built = args.spec.build(args)
-    _honoured(args, built)
+    _honoured(args, built, name or f"check {args.spec.name}")
+    return built
+
+
+def _check(args: argparse.Namespace) -> int:
+    built = build_model(args)
     if args.safety_only:
         built.properties = [p for p in built.properties if not p.kind.liveness]
     try:
@@ -318,9 +326,18 @@ def _table(args: argparse.Namespace, built: Built, r: Result) -> str:
 
 
 def _json(args: argparse.Namespace, built: Built, r: Result) -> dict[str, Any]:
-    out = {"model": args.spec.name, "description": built.description, **r.summary()}
-    out["traces"] = {
-        d.name: render_text(built.system, d.trace).splitlines()
+    from specs.traces import trace_json
+
+    out = {
+        "format": "rolltrack/traces",
+        "version": 1,
+        "command": list(getattr(args, "words", [])),
+        "model": args.spec.name,
+        "description": built.description,
+        **r.summary(),
+    }
+    out["traces"] = {  # structured and replayable: rolltrack replay FILE
+        d.name: {"verdict": d.status, "kind": d.kind.value, **trace_json(built.system, d.trace)}
         for d in r.discoveries.values()
         if d.trace is not None and d.status == "violated"
     }

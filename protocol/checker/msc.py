@@ -85,7 +85,12 @@ def render_msc(system: System, trace: Trace, *, title: str = "") -> str:
 
 def _rows(system: System, trace: Trace, x: list[int]) -> list[str]:
     out: list[str] = []
-    flights: list[list[_Flight]] = [[] for _ in range(system.channels)]
+    # messages already in flight in the initial state (sent at power-up) leave from row 0
+    start = system.view(trace.steps[0].key)
+    flights: list[list[_Flight]] = [
+        [_Flight(msg, 0, system.channel_ends(ch)[0].module) for msg in start.channel(ch)]
+        for ch in range(system.channels)
+    ]
     for row in range(1, len(trace.steps)):
         prev, step = trace.steps[row - 1], trace.steps[row]
         y = TOP + ROW * row

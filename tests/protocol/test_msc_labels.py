@@ -15,3 +15,20 @@ def test_lifelines_show_describe_not_repr() -> None:
     assert trace is not None
     svg = render_msc(system, trace)
     assert ">BK t=5<" in svg and "HormoneState(" not in svg
+
+
+def test_a_chart_draws_the_messages_already_in_flight_at_power_up() -> None:
+    # every module of the election sends at power-up, so its initial states hold messages in
+    # flight; the chart used to pop them from an empty list (rolltrack check election --trace)
+    from protocol.checker import always
+    from specs.election import elected, election_system
+
+    system = election_system(3, ids=3)
+    result = check(system, [always("never elected", lambda v: not elected(v))])
+    trace = result.discoveries["never elected"].trace
+    assert trace is not None and system.view(trace.steps[0].key).in_flight()
+    svg = render_msc(system, trace)
+    deliveries = sum(
+        1 for s in trace.steps[1:] if s.action is not None and s.action.kind == "deliver"
+    )
+    assert deliveries > 0 and svg.count('marker-end="url(#a)"') == deliveries

@@ -1,0 +1,225 @@
+"""``rolltrack simulate MODEL`` and ``rolltrack replay FILE``: seeded random runs of a registered
+model, and traces replayed on the model that produced them.
+
+    rolltrack simulate election --modules 8 --runs 20 --length 400 --seed 3
+    rolltrack simulate loop --modules 5 --save walk.json --trace walk.svg
+    rolltrack replay walk.json
+
+``simulate`` builds the model exactly as ``check`` does (the same flags, the same property
+set), runs ``--runs`` random walks (`protocol.checker.simulate`: each module's outcome drawn as
+the step is taken, so big rings are cheap), and prints each property's verdict on the walks: a
+violated ``always`` with its shortest violating walk (exit 1), the ``sometimes`` witnessed,
+the ``eventually``/``stabilises`` not met at a walk's end (a bounded, incomplete check: not a
+violation). ``--save FILE`` writes every trace found as structured JSON (`specs.traces`)
+with the command line that built the model; ``replay FILE`` rebuilds that model, replays
+each trace step by step (refusing one the model no longer takes) and re-judges it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from protocol.checker.msc import write_msc
+from protocol.checker.properties import Kind
+from protocol.checker.simulate import simulate
+from protocol.checker.trace import Trace, TraceError, render_text
+from protocol.commands.guard import cap, check_outputs, read_text
+from specs.registry import Built, SpecError, models
+from specs.traces import replay, trace_json
+
+__all__ = ["INPUT_ERRORS", "register"]
+
+INPUT_ERRORS: tuple[type[Exception], ...] = (TraceError,)
+
+MAX_RUNS = 100_000
+MAX_STEPS = 1_000_000
+MAX_WORK = 50_000_000
+"""Most walk steps in all (runs x steps): about an hour of stepping a small model."""
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "simulate",
+        help="seeded random runs of a registered model, judged by its properties",
+        description="Seeded random walks of a model too big to explore, every property "
+        "judged on every state visited (always, sometimes) or at each walk's end.",
+    )
+    models_sub = p.add_subparsers(dest="model", metavar="MODEL", parser_class=type(p))
+    models_sub.required = True
+    for spec in models().values():
+        m = models_sub.add_parser(spec.name, help=spec.summary, description=spec.summary)
+        m.add_argument("--modules", "-n", type=int, metavar="N")
+        m.add_argument("--topology", metavar="TEXT", help='a topology such as "0.B-1.F 1.B-2.F"')
+        m.add_argument("--delay", type=int, metavar="D", help="discrete time, deadline D")
+        m.add_argument("--network", default="fifo", metavar="SPEC", help="as for check")
+        if spec.variants:
+            m.add_argument("--variant", choices=spec.variants, help="a known-buggy variant")
+        spec.arguments(m)
+        m.add_argument("--runs", type=int, default=10, metavar="R", help="walks (default 10)")
+        m.add_argument(
+            "--length", type=int, default=500, metavar="K", help="steps per walk (default 500)"
+        )
+        m.add_argument("--seed", type=int, default=0, metavar="S")
+        m.add_argument(
+            "--environment",
+            type=float,
+            default=0.05,
+            metavar="W",
+            help="weight of an environment action against 1 for a protocol step",
+        )
+        m.add_argument("--save", type=Path, metavar="FILE.json", help="write the traces found")
+        m.add_argument(
+            "--trace", type=Path, metavar="OUT.svg", help="chart the first violation (or witness)"
+        )
+        m.add_argument("--format", choices=("text", "json"), default="text")
+        m.set_defaults(
+            handler=_simulate, spec=spec, max_states=None, max_seconds=None, max_memory=None
+        )
+    r = sub.add_parser(
+        "replay",
+        help="replay the traces of a simulate --save or check --format json file",
+        description="Rebuild the model a trace file names, replay each trace on it, judge it.",
+    )
+    r.add_argument("file", metavar="FILE", help="a trace file (- for stdin)")
+    r.add_argument("--text", action="store_true", help="print each trace as numbered text")
+    r.set_defaults(handler=_replay)
+
+
+def _build(args: argparse.Namespace) -> Built:
+    from specs.commands import build_model
+
+    return build_model(args, f"simulate {args.spec.name}")
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    cap("--runs", args.runs, low=1, high=MAX_RUNS)
+    cap("--length", args.length, low=1, high=MAX_STEPS)
+    cap("--runs x --length", args.runs * args.length, high=MAX_WORK, why="about an hour")
+    cap("--environment", args.environment, low=0, high=1000)
+    check_outputs([("--save", args.save), ("--trace", args.trace)])
+    built = _build(args)
+    result = simulate(
+        built.system,
+        built.properties,
+        runs=args.runs,
+        steps=args.length,
+        seed=args.seed,
+        environment_weight=args.environment,
+        sample_outcomes=True,
+    )
+    traces: dict[str, tuple[str, Trace]] = {
+        **{name: ("violated", t) for name, t in result.violations.items()},
+        **{name: ("witnessed", t) for name, t in result.witnessed.items()},
+    }
+    rows = []
+    for prop in built.properties:
+        if prop.name in result.violations:
+            verdict = f"violated in {len(result.violations[prop.name])} steps"
+        elif prop.name in result.witnessed:
+            verdict = f"witnessed in {len(result.witnessed[prop.name])} steps"
+        elif prop.name in result.unmet:
+            verdict = f"not met at the end of {result.unmet[prop.name]} of {args.runs} walks"
+        elif prop.kind is Kind.SOMETIMES:
+            verdict = "not witnessed"
+        elif prop.kind is Kind.DEADLOCK:
+            verdict = "not judged (walks do not judge stuck states: use check)"
+        else:
+            verdict = "held on every walk"
+        rows.append((prop.name, prop.kind.value, verdict))
+    if "channel capacity" in result.violations:
+        rows.append(("channel capacity", "always", "violated: a channel overflowed"))
+    data = _file(args, built, traces)
+    if args.save is not None:
+        args.save.write_text(json.dumps(data, indent=1) + "\n")
+    first = next((t for verdict, t in traces.values() if verdict == "violated"), None)
+    chart = first or next((t for _, t in traces.values()), None)
+    if args.trace is not None and chart is not None:
+        write_msc(built.system, chart, args.trace, title=f"simulate {args.spec.name}")
+    if args.format == "json":
+        summary = {"runs": args.runs, "length": args.length, "seed": args.seed}
+        verdicts = {name: verdict for name, _, verdict in rows}
+        print(json.dumps({**data, **summary, "verdicts": verdicts}, indent=1))
+    else:
+        print(f"model {args.spec.name}: {built.description}")
+        print(f"{args.runs:,} walks of up to {args.length:,} steps, seed {args.seed}")
+        width = max(len(name) for name, _, _ in rows)
+        for name, kind, verdict in rows:
+            print(f"  {name.ljust(width)}  {kind:<10}  {verdict}")
+        if first is not None:
+            print()
+            print(render_text(built.system, first))
+    return 1 if result.violations else 0
+
+
+def _file(
+    args: argparse.Namespace, built: Built, traces: dict[str, tuple[str, Trace]]
+) -> dict[str, Any]:
+    return {
+        "format": "rolltrack/traces",
+        "version": 1,
+        "command": list(args.words),
+        "model": args.spec.name,
+        "description": built.description,
+        "traces": {
+            name: {"verdict": verdict, **trace_json(built.system, trace)}
+            for name, (verdict, trace) in traces.items()
+        },
+    }
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from sim.cli import UsageError, build_parser, given_flags, parser_chain  # the same parser
+
+    text = read_text(args.file, "FILE") if args.file == "-" else _read(Path(args.file))
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise SpecError(f"{args.file}: not JSON ({err.msg}, line {err.lineno})") from None
+    if not isinstance(data, dict) or data.get("format") != "rolltrack/traces":
+        raise SpecError(f"{args.file}: not a trace file of simulate --save or check --format json")
+    words = data.get("command")
+    if not isinstance(words, list) or not all(isinstance(w, str) for w in words) or not words:
+        raise SpecError(f"{args.file}: names no command that built its model")
+    if words[0] not in ("check", "simulate"):
+        raise SpecError(f"{args.file}: its command is {words[0]!r}, not check or simulate")
+    parser, _ = build_parser()
+    try:
+        original = parser.parse_args(words)
+    except UsageError as err:
+        raise SpecError(f"{args.file}: its command no longer parses ({err})") from None
+    original.given_flags = given_flags(parser_chain(parser, original), words)
+    from specs.commands import build_model
+
+    built = build_model(original, f"{words[0]} {original.spec.name}")
+    props = {p.name: p for p in built.properties}
+    traces = data.get("traces")
+    if not isinstance(traces, dict):
+        raise SpecError(f"{args.file}: holds no traces")
+    mismatched = 0
+    print(f"model {original.spec.name}: {built.description} ({' '.join(words)})")
+    for name, stored in traces.items():
+        trace = replay(built.system, stored)
+        prop = props.get(name)
+        verdict = stored.get("verdict", "")
+        if prop is None:
+            again = "NOT reproduced: the model has no such property now"
+        elif prop.kind.liveness or prop.kind is Kind.DEADLOCK:
+            again = "reproduced" if trace.is_lasso or prop.kind is Kind.DEADLOCK else "replayed"
+        else:  # a safety violation ends where it fails, a witness where it holds
+            ends = prop(built.system.view(trace.steps[-1].key))
+            again = "reproduced" if ends == (verdict == "witnessed") else "NOT reproduced"
+        mismatched += again.startswith("NOT")
+        print(f"  {name}: {verdict} in {len(trace)} steps, replayed: {again}")
+        if args.text:
+            print(render_text(built.system, trace))
+    return 1 if mismatched else 0
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text()
+    except OSError as err:
+        raise SpecError(f"{path}: {err.strerror or err}") from None
