@@ -21,6 +21,8 @@ An `Engine` hosts one `protocol.automaton.Automaton` -- a single layer or a
   mode decides who drives: the gait, the recovery ramps, or a hold).
 - **Connectors** that break above a load (`sim.connectors.Connector.break_force`) are checked
   after every physics step and undock; the bridge then loses messages across them.
+- **Bodies.** ``build(world)`` assembles something other than the closed loop of
+  `sim.model.build_loop` (a snake whose ends are free: `sim.chain.build_chain`).
 - **Events.** `Engine.at` schedules a callback at a simulated time (a push, a remote
   command: ``engine.at(5.0, lambda e: e.bridge.command(0, "TURN", e.world.time))``).
 - **Recording.** A trajectory CSV and its messages (`sim.trajectory`), a JSON summary, a
