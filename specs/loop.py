@@ -25,6 +25,7 @@ Properties (evaluated against `protocol.groundtruth`):
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -91,25 +92,34 @@ class Truth:
     ports: tuple[frozenset[Port], ...]
 
 
-_TRUTHS: dict[int, tuple[Topology, Truth]] = {}
+_TRUTHS: OrderedDict[Topology, Truth] = OrderedDict()
+"""Ground truths by topology value, the most recent `TRUTH_CACHE` kept."""
+TRUTH_CACHE = 4096
+_LAST: list[Any] = [None, None]
+"""The last topology asked and its truth: a system's views mostly share one object."""
 
 
 def truth_of(topology: Topology) -> Truth:
-    """The ground truth of ``topology`` (memoised on the object; topologies are immutable)."""
-    found = _TRUTHS.get(id(topology))
-    if found is not None and found[0] is topology:
-        return found[1]
-    n = range(topology.modules)
-    cycles = {m for c in fb_components(topology) if c.cycle for m in c.modules}
-    truth = Truth(
-        loop_membership(topology),
-        tuple(m in cycles for m in n),
-        tuple(connection_type(topology, m) for m in n),
-        tuple(oriented_type(topology, m) for m in n),
-        tuple(topology.connected_ports(m) for m in n),
-    )
-    _TRUTHS[id(topology)] = (topology, truth)  # keeps the topology alive: the id stays unique
-    return truth
+    """The ground truth of ``topology`` (memoised by value; topologies are immutable)."""
+    if _LAST[0] is topology:
+        truth: Truth = _LAST[1]
+        return truth
+    found = _TRUTHS.get(topology)
+    if found is None:
+        n = range(topology.modules)
+        cycles = {m for c in fb_components(topology) if c.cycle for m in c.modules}
+        found = Truth(
+            loop_membership(topology),
+            tuple(m in cycles for m in n),
+            tuple(connection_type(topology, m) for m in n),
+            tuple(oriented_type(topology, m) for m in n),
+            tuple(topology.connected_ports(m) for m in n),
+        )
+        _TRUTHS[topology] = found
+        if len(_TRUTHS) > TRUTH_CACHE:
+            _TRUTHS.popitem(last=False)
+    _LAST[:] = [topology, found]
+    return found
 
 
 def oriented_type(topology: Topology, module: int) -> ConnectionType:
