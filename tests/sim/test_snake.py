@@ -214,3 +214,13 @@ def test_the_demo_step_films_a_snake_that_closes_stands_with_the_printed_table_a
     assert video.stat().st_size > 0
     r = json.loads(summary.read_text())["snake"]
     assert r["success"] and r["table"] == "printed" and r["time_to_roll"] < 20.0
+
+
+@pytest.mark.long
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_snakes_bent_by_up_to_the_largest_bend_all_latch_at_the_end_of_the_curl(side: str) -> None:
+    for seed in range(6):
+        r = run(bend=MAX_BEND, side=side, seed=seed, seconds=4.0)  # type: ignore[arg-type]
+        assert r.closed and r.docks == 1
+        assert r.closest_gap is not None and r.closest_gap < CAPTURE.distance / 3
+        assert r.events["curl"] is not None and CURL_DONE[0] <= r.events["curl"] <= CURL_DONE[1]
