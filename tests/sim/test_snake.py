@@ -10,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from sim.chain import CAPTURE
+from sim.chain import CAPTURE, Side
 from sim.cli import main
 from sim.commands.snake import MAX_BEND as COMMAND_MAX_BEND
 from sim.scenarios.phases import PHASES, durations
@@ -218,9 +218,9 @@ def test_the_demo_step_films_a_snake_that_closes_stands_with_the_printed_table_a
 
 @pytest.mark.long
 @pytest.mark.parametrize("side", ["left", "right"])
-def test_snakes_bent_by_up_to_the_largest_bend_all_latch_at_the_end_of_the_curl(side: str) -> None:
+def test_snakes_bent_by_up_to_the_largest_bend_all_latch_at_the_end_of_the_curl(side: Side) -> None:
     for seed in range(6):
-        r = run(bend=MAX_BEND, side=side, seed=seed, seconds=4.0)  # type: ignore[arg-type]
+        r = run(bend=MAX_BEND, side=side, seed=seed, seconds=4.0)
         assert r.closed and r.docks == 1
         assert r.closest_gap is not None and r.closest_gap < CAPTURE.distance / 3
         assert r.events["curl"] is not None and CURL_DONE[0] <= r.events["curl"] <= CURL_DONE[1]
