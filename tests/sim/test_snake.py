@@ -117,7 +117,7 @@ def test_the_curl_is_the_idle_behaviour_of_a_commanded_module_and_needs_no_ids()
     from sim.scenarios.program import program_setup
 
     stack = program_setup(6).stack
-    bridge: Bridge[object] = Bridge(stack, 6, neighbour=lambda end: None)
+    bridge: Bridge[Any] = Bridge(stack, 6, neighbour=lambda end: None)
     bridge.start(0.0)
     host = CurlHost(stack, [STRAIGHT] * 6, gait=None, duration=0.5, seconds=2.0)
     vectors = [(0.0, 9.81, 0.0)] * 6
