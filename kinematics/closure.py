@@ -94,7 +94,7 @@ def rotation_vector(turn: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     angle = math.atan2(sine, cosine)
     if sine < 1e-9:
         if cosine > 0:
-            return skew / 2  # tiny angle: the axis times the angle, to first order
+            return np.asarray(skew / 2, dtype=np.float64)  # tiny angle: axis x angle, first order
         # a half turn: the axis from the symmetric part
         sym = (turn + np.eye(3)) / 2
         axis = sym[int(np.argmax(np.diag(sym)))]
@@ -242,7 +242,7 @@ class LoopModel:
         out = np.empty_like(chain)
         columns = self.joint_columns() + 3 * np.repeat(np.arange(self.n), 3)
         out[:, columns] = chain
-        return out
+        return np.asarray(out, dtype=np.float64)
 
     def limits(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Lower and upper joint limits as ``(n, 3)`` arrays."""

@@ -127,7 +127,8 @@ def rotation_matrix(orientation: Quat) -> np.ndarray:
            [ 1.,  0.,  0.],
            [ 0.,  0.,  1.]])
     """
-    return np.array(pb.getMatrixFromQuaternion(orientation), dtype=float).reshape(3, 3) + 0.0
+    matrix = np.array(pb.getMatrixFromQuaternion(orientation), dtype=np.float64)
+    return np.asarray(matrix.reshape(3, 3) + 0.0, dtype=np.float64)
 
 
 def _vec3(values: Sequence[float]) -> Vec3:
