@@ -133,9 +133,6 @@ def register_program_scenarios(
     )
     _outputs(faults)
     faults.set_defaults(handler=_faults)
-    from sim.commands.snake import register_snake  # it reuses this file's options
-
-    register_snake(scenarios)
 
 
 def _check_display(args: argparse.Namespace) -> None:

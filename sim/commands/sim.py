@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from sim.commands.program import ProgramCommandError, register_program_scenarios
+from sim.commands.snake import register_snake
 from sim.commands.turn import register_turn
 
 __all__ = ["INPUT_ERRORS", "SimError", "register"]
@@ -79,6 +80,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     roll.set_defaults(handler=_roll)
     register_program_scenarios(scenarios)  # recover, complete, faults (sim.commands.program)
     register_turn(scenarios)  # turn (sim.commands.turn)
+    register_snake(scenarios)  # snake (sim.commands.snake, reusing program's options)
 
 
 def _roll(args: argparse.Namespace) -> int:
