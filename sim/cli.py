@@ -91,6 +91,10 @@ def build_parser() -> tuple[argparse.ArgumentParser, tuple[type[Exception], ...]
         module = importlib.import_module(name)
         module.register(sub)
         errors.extend(module.INPUT_ERRORS)
+    from protocol.commands.topologies import use_checkers
+    from specs.loop_cli import TOPOLOGY_CHECKERS
+
+    use_checkers(sub, TOPOLOGY_CHECKERS)  # the checks of `topologies --check`, handed in
     for p in _parsers(parser):
         for action in p._actions:
             if action.type is Path:  # every file argument refuses '' (Path('') is the folder .)

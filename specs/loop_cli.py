@@ -1,7 +1,7 @@
 """``rolltrack check loop|ac`` and ``rolltrack topologies --check loop|ac``.
 
 Importing this module registers the ``loop`` and ``ac`` models (`specs.registry`) and the
-``loop`` and ``ac`` checks of ``rolltrack topologies`` (`protocol.commands.topologies.CHECKERS`).
+``loop`` and ``ac`` checks of ``rolltrack topologies`` (`TOPOLOGY_CHECKERS`).
 
 ``rolltrack check loop`` runs the paper's reading by default (``--protocol fixed`` for the
 fixed one, ``--variant`` for a known-buggy one), with oracle connection types (``--ac P`` to
@@ -20,7 +20,7 @@ from protocol.checker import check
 from protocol.checker.properties import Property
 from protocol.checker.timing import terminal_values
 from protocol.commands.guard import cap, given
-from protocol.commands.topologies import CHECKERS, Verdict
+from protocol.commands.topologies import Checker, Verdict
 from protocol.groundtruth import rolling_loops
 from protocol.system import System
 from protocol.topology import Topology
@@ -49,7 +49,14 @@ from specs.loop_params import (
 from specs.loop_variants import Bug, buggy_hormone
 from specs.registry import Built, ModelSpec, SpecError, register
 
-__all__ = ["build_ac", "build_loop", "check_ac_topology", "check_loop_topology", "loop_params"]
+__all__ = [
+    "TOPOLOGY_CHECKERS",
+    "build_ac",
+    "build_loop",
+    "check_ac_topology",
+    "check_loop_topology",
+    "loop_params",
+]
 
 MAX_NUMBERS = 64
 """The largest random range ``--numbers`` (R = 2 already shows every finding)."""
@@ -350,5 +357,5 @@ register(
         too_big="states grow ~30x a module: 5 modules are ~2 million",
     )
 )
-CHECKERS["loop"] = check_loop_topology
-CHECKERS["ac"] = check_ac_topology
+TOPOLOGY_CHECKERS: dict[str, Checker] = {"loop": check_loop_topology, "ac": check_ac_topology}
+"""The checks of ``rolltrack topologies --check`` (handed in by `sim.cli.build_parser`)."""

@@ -1,7 +1,8 @@
 """``rolltrack topologies`` (enumerate or count configurations) and ``rolltrack topology show``.
 
-``--check NAME`` runs a registered check on each configuration listed (`CHECKERS`: filled by
-the modules that define checks, which ``protocol`` never imports) and ends with a summary line.
+``--check NAME`` runs a check on each configuration listed and ends with a summary line. The
+checks live in ``specs`` (which ``protocol`` never imports): the ``rolltrack`` command hands
+them in explicitly, as the ``checkers`` default of this parser (`use_checkers`).
 """
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, TextIO
 
@@ -19,7 +20,15 @@ from protocol.groundtruth import GroundTruth, ground_truth
 from protocol.guard import checkpoint
 from protocol.topology import Topology, TopologyError, parse_ports
 
-__all__ = ["CHECKERS", "INPUT_ERRORS", "MAX_MODULES", "CheckError", "Verdict", "register"]
+__all__ = [
+    "INPUT_ERRORS",
+    "MAX_MODULES",
+    "CheckError",
+    "Checker",
+    "Verdict",
+    "register",
+    "use_checkers",
+]
 
 
 class CheckError(ValueError):
@@ -46,9 +55,14 @@ class Verdict:
     states: int = 0
 
 
-CHECKERS: dict[str, Callable[[Topology, argparse.Namespace], Verdict]] = {}
-"""Checks for ``--check NAME``; each gets a configuration and the parsed arguments (with
+Checker = Callable[[Topology, argparse.Namespace], Verdict]
+"""A check for ``--check NAME``: it gets a configuration and the parsed arguments (with
 ``delay`` and ``params``, a dict of the ``--param KEY=VALUE`` options)."""
+
+
+def use_checkers(sub: argparse._SubParsersAction[Any], checkers: Mapping[str, Checker]) -> None:
+    """Give ``rolltrack topologies --check`` its checks (the parser `register` added)."""
+    sub.choices["topologies"].set_defaults(checkers=dict(checkers))
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -174,9 +188,10 @@ def _record(topology: Topology) -> dict[str, Any]:
 
 
 def _checker(args: argparse.Namespace) -> Callable[[Topology, argparse.Namespace], Verdict]:
-    found = CHECKERS.get(args.check)
+    checkers: Mapping[str, Checker] = getattr(args, "checkers", {})
+    found = checkers.get(args.check)
     if found is None:
-        have = ", ".join(sorted(CHECKERS)) or "none registered"
+        have = ", ".join(sorted(checkers)) or "none registered"
         raise CheckError(f"unknown check {args.check!r} (have: {have})")
     params: dict[str, str] = {}
     for item in args.param:
