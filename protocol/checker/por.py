@@ -30,7 +30,8 @@ suffices for safety when the choice is made with the standard conditions, checke
   states are numbered in the order they are found, and BFS expands them in that order. An
   ample set is used only if every next state is new or numbered *after* the state being
   expanded; if one is the state itself or an earlier one (already expanded: a previous level
-  or earlier in this one), the state is expanded fully. On a cycle of the reduced graph the
+  or earlier in this one), the next candidate (another seed's stubborn set) is tried, and
+  when none is left the state is expanded fully. On a cycle of the reduced graph the
   numbers cannot increase along every edge, so some edge goes to a state numbered no later:
   its source was expanded fully. Every cycle has a fully expanded state, which is the
   condition (C3') under which C0-C2 preserve every stutter-invariant property, reachability
