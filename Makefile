@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 OUT    ?= out/demo
 JOBS   ?= auto
 
-.PHONY: demo test test-long lint bench clean install
+.PHONY: demo test test-long lint bench bench-spin clean install
 
 install: $(STAMP)
 
@@ -32,6 +32,9 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m bench
+
+bench-spin: $(STAMP)
+	$(PY) -m bench.spin.run
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache

@@ -16,6 +16,7 @@ BENCHMARKS: dict[str, str] = {
     "sim-program": "bench.sim_program",
     "plans": "bench.plans",
     "storm": "bench.storm",
+    "spin": "bench.spin.run",
     "sweep": "bench.sweep",
 }
 

@@ -147,15 +147,19 @@ def spin(
     seconds: float = 300,
     memory_mb: int = 4096,
     workdir: Path | None = None,
+    optimise: str = "-O2",
 ) -> Run:
-    """Generate, build and run SPIN's exhaustive safety search on the twin of N, K, variant."""
+    """Generate, build and run SPIN's exhaustive safety search on the twin of N, K, variant.
+
+    ``optimise`` is gcc's level: ``-O2`` for timing, ``-O0`` builds in a sixth of the time
+    (for a test that only wants the verdict)."""
     with tempfile.TemporaryDirectory(prefix="rolltrack-spin-") as scratch:
         where = workdir or Path(scratch)
         where.mkdir(parents=True, exist_ok=True)
         (where / "election.pml").write_text(promela(n, k, variant, rounds=ROUNDS))
         start = time.perf_counter()
         subprocess.run(["spin", "-a", "election.pml"], cwd=where, check=True, capture_output=True)
-        build = ["gcc", "-O2", "-DCOLLAPSE", "-DSAFETY", f"-DMEMLIM={memory_mb}"]
+        build = ["gcc", optimise, "-DCOLLAPSE", "-DSAFETY", f"-DMEMLIM={memory_mb}"]
         subprocess.run([*build, "-o", "pan", "pan.c"], cwd=where, check=True, capture_output=True)
         built = time.perf_counter() - start
         hash_bits = min(16 + 2 * (n - 2), 26)
