@@ -21,6 +21,7 @@ from specs.election import election_properties
 pytestmark = [
     pytest.mark.spin,
     pytest.mark.skipif(shutil.which("spin") is None, reason="SPIN is not installed"),
+    pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler for the verifier"),
 ]
 
 CASES = [("correct", "holds"), ("no-clash-bit", "violated")]
