@@ -148,11 +148,13 @@ def spin(
     memory_mb: int = 4096,
     workdir: Path | None = None,
     optimise: str = "-O2",
+    reduce: bool = True,
 ) -> Run:
     """Generate, build and run SPIN's exhaustive safety search on the twin of N, K, variant.
 
     ``optimise`` is gcc's level: ``-O2`` for timing, ``-O0`` builds in a sixth of the time
-    (for a test that only wants the verdict)."""
+    (for a test that only wants the verdict). ``reduce=False`` builds with ``-DNOREDUCE``:
+    SPIN without its partial-order reduction."""
     with tempfile.TemporaryDirectory(prefix="rolltrack-spin-") as scratch:
         where = workdir or Path(scratch)
         where.mkdir(parents=True, exist_ok=True)
@@ -160,6 +162,7 @@ def spin(
         start = time.perf_counter()
         subprocess.run(["spin", "-a", "election.pml"], cwd=where, check=True, capture_output=True)
         build = ["gcc", optimise, "-DCOLLAPSE", "-DSAFETY", f"-DMEMLIM={memory_mb}"]
+        build += [] if reduce else ["-DNOREDUCE"]
         subprocess.run([*build, "-o", "pan", "pan.c"], cwd=where, check=True, capture_output=True)
         built = time.perf_counter() - start
         hash_bits = min(16 + 2 * (n - 2), 26)
@@ -171,7 +174,7 @@ def spin(
     verdict = verdict_of_pan(out) if finished else f"incomplete: over {seconds:.0f} s"
     return Run(
         "SPIN 6.5.2",
-        "POR + COLLAPSE",
+        "POR + COLLAPSE" if reduce else "COLLAPSE, no POR",
         n,
         int(stored.group(1)) if stored else None,
         wall,

@@ -39,9 +39,10 @@ def ours_verdicts(n: int, k: int, variant: str) -> set[str]:
 
 @pytest.mark.parametrize(("variant", "expected"), CASES)
 def test_spin_and_rolltrack_agree(variant: str, expected: str) -> None:
-    theirs = spin(3, 2, variant, seconds=120, memory_mb=512, optimise="-O0")
-    assert theirs.verdict == expected, theirs
-    assert theirs.states is not None and theirs.states > 0
+    for reduce in (True, False):  # SPIN's reduction keeps the verdict too
+        theirs = spin(3, 2, variant, seconds=120, memory_mb=512, optimise="-O0", reduce=reduce)
+        assert theirs.verdict == expected, theirs
+        assert theirs.states is not None and theirs.states > 0
     assert ours_verdicts(3, 2, variant) == {expected}
 
 
