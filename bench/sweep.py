@@ -8,7 +8,9 @@ are of the cells and their scheduling, not of process start-up (reported apart).
 cell: the one-worker wall time less the cells' own seconds, per cell; and the wall time per
 cell of 200 empty ``calibrate`` cells on two workers (a round trip through the scheduler, the
 result fetched and a row written). On a machine shared with other work the wall times follow
-the load: the CPU seconds of the cells are printed beside them.
+the load: the CPU seconds of the cells are printed beside them, and 40 ``calibrate`` cells of
+0.4 s of wall time each (they end on time whatever CPU they get) show the speed-up the
+scheduler delivers when two cores are free.
 """
 
 from __future__ import annotations
@@ -30,6 +32,9 @@ CELLS = parse(
     'configuration = "all"\n'
 )
 EMPTY = parse('study = "calibrate"\n[grid]\nseconds = 0\nindex = "0..199"\n')
+FIXED = parse('study = "calibrate"\n[grid]\nseconds = 0.4\nindex = "0..39"\n')
+"""40 cells that each spin for 0.4 s of wall time, however much CPU they get: the speed-up the
+scheduler gives when the cores are free, on a machine where they are not."""
 
 
 def _warm(study: str) -> None:
@@ -85,6 +90,11 @@ def main() -> None:
         print(
             f"empty cells, two workers: {empty.finished} in {wall:.2f} s: "
             f"{per * 1000:.1f} ms per cell"
+        )
+        fixed = {k: _timed(FIXED, k, root / f"fixed{k}")[1] for k in (1, 2)}
+        print(
+            f"40 cells of 0.4 s wall each: {fixed[1]:.1f} s on one worker, {fixed[2]:.1f} s on "
+            f"two: {fixed[1] / fixed[2]:.2f}x"
         )
         load: Any = os.getloadavg()
         print(f"load average during the run: {load[0]:.1f} (on {os.cpu_count()} cores)")
