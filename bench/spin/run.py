@@ -169,6 +169,7 @@ def spin(
         search = ["./pan", "-E", "-n", f"-m{DEPTH}", f"-w{hash_bits}"]
         out, wall, peak, finished = _run_child(search, cwd=where, seconds=seconds)
     stored = re.search(r"(\d+) states, stored", out)
+    progress = re.findall(r"States=\s*([\d.e+]+)", out)  # a search cut short: how far it got
     used = re.search(r"([\d.]+)\s+total actual memory usage", out)
     peak = float(used.group(1)) if used else peak  # pan's own account, else the child's peak
     verdict = verdict_of_pan(out) if finished else f"incomplete: over {seconds:.0f} s"
@@ -176,7 +177,7 @@ def spin(
         "SPIN 6.5.2",
         "POR + COLLAPSE" if reduce else "COLLAPSE, no POR",
         n,
-        int(stored.group(1)) if stored else None,
+        int(stored.group(1)) if stored else int(float(progress[-1])) if progress else None,
         wall,
         peak,
         verdict,
@@ -250,6 +251,7 @@ def ours(
 
 def _row(run: Run, base: Run | None) -> str:
     states = f"{run.states:,}" if run.states is not None else "-"
+    states = f">= {states}" if run.verdict.startswith("incomplete") and run.states else states
     ratio = f"{run.seconds / max(base.seconds, 1e-3):.2f}" if base is not None else ""
     built = f"{run.build_seconds:.1f}" if run.build_seconds else ""
     return (
