@@ -24,7 +24,14 @@ pytestmark = [
     pytest.mark.skipif(shutil.which("gcc") is None, reason="no C compiler for the verifier"),
 ]
 
-CASES = [("correct", "holds"), ("no-clash-bit", "violated")]
+CASES = [
+    ("correct", "holds"),
+    ("no-clash-bit", "violated"),
+    # Wrong hop sizes break other properties, not this one at N = 3, K = 2, three rounds;
+    # agreeing here also says SPIN's channels of N never filled (the nfull assertion).
+    ("hop-size-minus-one", "holds"),
+    ("hop-size-plus-one", "holds"),
+]
 
 
 def ours_verdicts(n: int, k: int, variant: str) -> set[str]:
