@@ -277,6 +277,8 @@ def count_configurations(
     """
     subset = _check(n, ports)
     k = len(subset)
+    if trees and loops_only:
+        return 0  # a loop is a cycle of links, and a tree has none
     total = 0
     for count, graph in enumerate(_graph_stream(n, k)):
         checkpoint(count, unit="graphs")
@@ -341,7 +343,9 @@ def _count_fixed_with(
         nbrs = sorted(graph[v])
         choices.append([(cycle, nbrs, lab) for lab in itertools.permutations(ports, len(nbrs))])
     count = 0
-    for pick in itertools.product(*choices):
+    for tried, pick in enumerate(itertools.product(*choices)):
+        if not tried % 4096:
+            checkpoint(tried, unit="port assignments")  # one graph can have millions
         ends: dict[frozenset[int], list[End]] = {}
         for cycle, nbrs, labels in pick:
             for j, u in enumerate(cycle):

@@ -41,6 +41,7 @@ from protocol.checker.bfs import Exploration
 from protocol.checker.model import OVERFLOW, Action, Model
 from protocol.checker.scc import strongly_connected
 from protocol.checker.symmetry import Symmetry
+from protocol.guard import checkpoint
 
 __all__ = [
     "Chain",
@@ -181,7 +182,9 @@ def _solve_exact(
         row[-1] = rhs.get(i, Fraction(0))
         eq[i] = row
     order = sorted(eq)
-    for i in order:
+    for done, i in enumerate(order):
+        if not done % 64:  # the budgets of a guard in force (a solve can take minutes)
+            checkpoint(done, len(order), unit="states solved")
         row = eq[i]
         pivot = row.pop(i)
         if pivot == 0:
@@ -260,6 +263,7 @@ class _Problem:
         better = max if objective == "max" else min
         tol = 0 if self.exact else 1e-12
         for _ in range(10_000):
+            checkpoint(0, None, unit="policy iterations")
             values = self.evaluate(policy)
             changed = False
             for i in self.unknown:

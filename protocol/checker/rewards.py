@@ -39,6 +39,7 @@ from typing import Any, Literal
 from protocol.checker.markov import Chain, MarkovError
 from protocol.checker.model import Action
 from protocol.checker.scc import strongly_connected
+from protocol.guard import checkpoint
 
 __all__ = ["Reward", "expected_reward_exact", "reward_bounded", "rewards_of"]
 
@@ -122,7 +123,9 @@ def reward_bounded(
     layers: list[list[Fraction]] = []
     for b in range(budget + 1):
         value = [_ZERO] * chain.states
-        for i in order:
+        for done, i in enumerate(order):
+            if not done % 1024:
+                checkpoint(b * len(order) + done, (budget + 1) * len(order), unit="states")
             if i in goal:
                 value[i] = _ONE
                 continue
