@@ -107,25 +107,21 @@ def _study_arguments(args: argparse.Namespace) -> dict[str, object]:
     return {"n": args.modules, "steps": args.steps, "delay": args.delay, "loss": _loss(args.loss)}
 
 
-def _outputs(args: argparse.Namespace) -> dict[Path, str] | None:
-    """The files a format writes (None: stdout), checked before the model is built."""
+def _outputs(args: argparse.Namespace) -> list[Path]:
+    """The files a format writes (none: stdout), checked before the model is built."""
     out: Path | None = args.out
     if args.format == "prism":
         if out is None:
             raise SpecError("--format prism writes several files: give --out BASE")
-        return {out.with_name(out.name + s): "" for s in (".tra", ".sta", ".lab")}
-    if out is not None:
-        return {out: ""}
-    return None
+        return [out.with_name(out.name + s) for s in (".tra", ".sta", ".lab")]
+    return [] if out is None else [out]
 
 
 def _export(args: argparse.Namespace) -> int:
     from specs.export import STUDIES, compare
 
     kwargs = _study_arguments(args)
-    planned = _outputs(args)
-    if planned:
-        check_outputs(("--out", path) for path in planned)
+    check_outputs(("--out", path) for path in _outputs(args))
     study = STUDIES[args.study](**kwargs, max_states=args.max_states)
     model = study.model
     if args.format == "prism":

@@ -155,42 +155,14 @@ def export(
                 )
             )
         texts.append(model.describe_state(key))
-    if not fresh:
-        first = chain.initial[0][1]
-        if first != 0:  # make the initial state 0 by swapping it with state 0
-            swap = list(range(chain.states))
-            swap[0], swap[first] = first, 0
-            return _renumber(rows, texts, labels, tuple(rewards), swap)
+    if not fresh and chain.initial[0][1] != 0:
+        raise ExportError("a single initial state must be state 0 (the explorer numbers it first)")
     return Exported(
         tuple(rows),
         {name: frozenset(state_of[i] for i in states) for name, states in labels.items()},
         tuple(rewards),
         tuple(texts),
         state_of,
-    )
-
-
-def _renumber(
-    rows: list[tuple[Row, ...]],
-    texts: list[str],
-    labels: Mapping[str, Iterable[int]],
-    names: tuple[str, ...],
-    perm: list[int],
-) -> Exported:
-    """``perm[i]`` is the new index of state ``i`` (a swap, so its own inverse)."""
-    new_rows: list[tuple[Row, ...]] = [()] * len(rows)
-    new_texts = [""] * len(rows)
-    for i, row in enumerate(rows):
-        new_rows[perm[i]] = tuple(
-            Row(c.action, c.rewards, tuple((p, perm[t]) for p, t in c.outcomes)) for c in row
-        )
-        new_texts[perm[i]] = texts[i]
-    return Exported(
-        tuple(new_rows),
-        {name: frozenset(perm[i] for i in states) for name, states in labels.items()},
-        names,
-        tuple(new_texts),
-        tuple(perm),
     )
 
 

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from protocol.checker.msc import write_msc
-from protocol.checker.properties import Kind
+from protocol.checker.properties import Kind, Property
 from protocol.checker.simulate import simulate
 from protocol.checker.trace import Trace, TraceError, render_text
 from protocol.commands.guard import cap, check_outputs, read_text
@@ -206,16 +206,34 @@ def _replay(args: argparse.Namespace) -> int:
         verdict = stored.get("verdict", "")
         if prop is None:
             again = "NOT reproduced: the model has no such property now"
-        elif prop.kind.liveness or prop.kind is Kind.DEADLOCK:
-            again = "reproduced" if trace.is_lasso or prop.kind is Kind.DEADLOCK else "replayed"
-        else:  # a safety violation ends where it fails, a witness where it holds
-            ends = prop(built.system.view(trace.steps[-1].key))
-            again = "reproduced" if ends == (verdict == "witnessed") else "NOT reproduced"
+        else:
+            again = "reproduced" if _judged(built, prop, trace, verdict) else "NOT reproduced"
         mismatched += again.startswith("NOT")
         print(f"  {name}: {verdict} in {len(trace)} steps, replayed: {again}")
         if args.text:
             print(render_text(built.system, trace))
     return 1 if mismatched else 0
+
+
+def _judged(built: Built, prop: Property, trace: Trace, verdict: str) -> bool:
+    """Whether the replayed ``trace`` still shows ``verdict`` of ``prop`` on the model."""
+    system = built.system
+    holds = [prop(system.view(step.key)) for step in trace.steps]
+    last = trace.steps[-1].key
+    if verdict == "witnessed":  # a sometimes: the walk ends where it holds
+        return holds[-1]
+    if prop.kind is Kind.DEADLOCK:  # a stuck state that is not allowed to stop
+        return not system.successors(last) and not holds[-1]
+    if prop.kind.liveness:  # a lasso back to the loop's start (its last state is that state,
+        if trace.loop_start is None:  # or steps to it): eventually never holds on it, and
+            return False  # stabilises fails somewhere in the loop
+        back = trace.steps[trace.loop_start].key
+        closes = last == back or any(
+            k == back for _, branches in system.successors(last) for _, k in branches
+        )
+        loop = holds[trace.loop_start :]
+        return closes and (not any(holds) if prop.kind is Kind.EVENTUALLY else not all(loop))
+    return not holds[-1]  # an always: the trace ends where it fails
 
 
 def _read(path: Path) -> str:

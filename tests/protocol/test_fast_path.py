@@ -78,23 +78,9 @@ def test_actions_and_next_list_what_successors_lists(argv: str) -> None:
 
 @pytest.mark.parametrize("broadcast", [True, False])
 def test_the_environment_and_interleaved_starts_agree_too(broadcast: bool) -> None:
-    from protocol.network import Environment, Startup
-    from protocol.topology import Topology
-    from tests.quality.test_partial_order import Role
+    from tests.quality.test_partial_order import environment_system
 
-    env = Environment(
-        attach=(),
-        crash=(0, 1),
-        crashes=1,
-        readings=("x",),
-        senses=1,
-        commands=("go",),
-        command_budget=1,
-        broadcast=broadcast,
-    )
-    system = System(
-        Topology.parse("0.B-1.F 1.B-2.F"), Role(), environment=env, startup=Startup.INTERLEAVED
-    )
+    system = environment_system(broadcast)
     keys = explore(system).graph.keys
     assert len(keys) > 20
     for key in keys:

@@ -307,8 +307,9 @@ def test_an_action_without_a_footprint_is_expanded_fully() -> None:
     assert check(system, declared, reduction="por").states == check(system, declared).states == 8
 
 
-@pytest.mark.parametrize("broadcast", [True, False])
-def test_environment_actions_and_interleaved_starts_keep_the_verdicts(broadcast: bool) -> None:
+def environment_system(broadcast: bool) -> System:
+    """A chain of three Roles with a crash, a reading and a command, starting one by one
+    (also the fast path's model: `tests/protocol/test_fast_path.py`)."""
     from protocol.network import Environment, Startup
 
     env = Environment(
@@ -320,9 +321,14 @@ def test_environment_actions_and_interleaved_starts_keep_the_verdicts(broadcast:
         command_budget=1,
         broadcast=broadcast,
     )
-    system = System(
+    return System(
         Topology.parse("0.B-1.F 1.B-2.F"), Role(), environment=env, startup=Startup.INTERLEAVED
     )
+
+
+@pytest.mark.parametrize("broadcast", [True, False])
+def test_environment_actions_and_interleaved_starts_keep_the_verdicts(broadcast: bool) -> None:
+    system = environment_system(broadcast)
     props = [
         always(
             "module 2 never done",

@@ -109,3 +109,21 @@ def test_bad_input_is_one_line_and_exit_2(
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and "\n" not in err
+
+
+def test_a_liveness_lasso_replays_and_a_broken_lasso_is_not_reproduced(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["check", "loop", "-n", "3", "--format", "json"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    name = "no false loop once settled"
+    assert data["traces"][name]["kind"] == "stabilises"
+    path = tmp_path / "lasso.json"
+    path.write_text(json.dumps(data))
+    assert main(["replay", str(path)]) == 0
+    assert f"{name}: violated in 24 steps, replayed: reproduced" in capsys.readouterr().out
+    data["traces"] = {name: data["traces"][name]}
+    data["traces"][name]["loop_start"] = 0  # the last state does not return to the first
+    path.write_text(json.dumps(data))
+    assert main(["replay", str(path)]) == 1
+    assert "NOT reproduced" in capsys.readouterr().out
