@@ -34,13 +34,10 @@ import math
 import tempfile
 from collections.abc import Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from kinematics.superbot import Body
 from sim.layout import ModuleLayout
-
-if TYPE_CHECKING:  # sim.model imports this module
-    from sim.model import ModuleParams
+from sim.params import ModuleParams
 
 __all__ = [
     "ARC_SEGMENTS",
