@@ -5,7 +5,11 @@ simulator builds its bodies from `kinematics.superbot` so the equations and the 
 cannot drift apart.
 
 ========================  ==============================================================
-``superbot``              geometry, `Convention`, `PAPER_CONVENTION`, forward kinematics
+``superbot``              the conventions (frames, axes, signs, faces); re-exports the next four
+``joints``                `Joint`, `JointAngles`, `JointLimits` (re-exported by ``superbot``)
+``geometry``              `Face`, `Body`, `Geometry`, `SUPERBOT` (re-exported by ``superbot``)
+``joint_chain``           `Convention`, `PAPER_CONVENTION`, `joint_chain` (re-exported)
+``forward``               forward kinematics, `loop_closure` (re-exported by ``superbot``)
 ``conventions``           the search that chose `PAPER_CONVENTION`
 ``polygon``               Eqs 2-3 (squeezed n-gon) and the internal angles of Section 5
 ``gravity``               Eq 4 (as printed and corrected) and beta from a gravity vector
