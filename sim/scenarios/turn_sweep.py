@@ -1,14 +1,14 @@
 """The turning sweep: heading rate and falls against gamma for 6, 8 and 10 modules.
 
-``python -m sim.scenarios.turn_sweep OUT.json [--workers W]`` runs every cell of `CELLS`
-(each `SEEDS` seeds, `SECONDS` of turning) and writes one JSON row per run; `summarise` turns
-the rows into one line per cell (mean and spread of the heading rate, falls out of runs).
-`sim.turn_figures` draws the committed figures from the JSON (``docs/turning``).
+`run_sweep` (from the shell: ``python -m sim.commands.turn_sweep OUT.json [--workers W]``)
+runs every cell of `CELLS` (each `SEEDS` seeds, `SECONDS` of turning) and writes one JSON row
+per run; `summarise` turns the rows into one line per cell (mean and spread of the heading
+rate, falls out of runs). `sim.turn_figures` draws the committed figures from the JSON
+(``docs/turning``).
 """
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import json
 import os
@@ -19,7 +19,19 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CELLS", "SECONDS", "SEEDS", "Cell", "cells", "run_cell", "seeds", "summarise", "write"]
+__all__ = [
+    "CELLS",
+    "DEFAULT_WORKERS",
+    "SECONDS",
+    "SEEDS",
+    "Cell",
+    "cells",
+    "run_cell",
+    "run_sweep",
+    "seeds",
+    "summarise",
+    "write",
+]
 
 SECONDS = 6.0
 SEEDS = (0, 1, 2)
@@ -28,6 +40,8 @@ GAMMAS = (0.0, 5.0, 10.0, 20.0)
 CONNECTORS = ("rigid", "soft")
 REFINE = (2.5, 7.5, 12.5, 15.0, 17.5)
 """Further gammas for six rigid modules without the counter-balance: where turning ends."""
+DEFAULT_WORKERS = min(2, os.cpu_count() or 1)
+"""Worker processes of a sweep unless told: two, or one on a one-core machine."""
 
 Cell = tuple[int, float, bool, bool, str]
 """(modules, gamma, counter_balance, weak_motors, connectors)."""
@@ -125,41 +139,39 @@ def _round(v: float | np.floating[Any]) -> float:
     return round(float(v), 3)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the sweep and write ``OUT.json`` (rows and summary)."""
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("out", type=Path)
-    parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    parser.add_argument("--modules", type=int, nargs="*", default=None)
-    parser.add_argument("--resume", type=Path, default=None, help="rows already run (.jsonl)")
-    args = parser.parse_args(argv)
+def run_sweep(
+    out: Path,
+    *,
+    workers: int = DEFAULT_WORKERS,
+    modules: Sequence[int] | None = None,
+    resume: Path | None = None,
+) -> None:
+    """Run the sweep and write ``out`` (rows and summary); each row is also appended, as it
+    arrives, to ``out`` with the suffix ``.jsonl``. ``modules`` (when given and not empty)
+    keeps only the cells of those loop sizes; ``resume`` is a ``.jsonl`` of rows already run,
+    which are kept and not run again."""
     rows: list[dict[str, Any]] = []
-    if args.resume is not None:
-        rows = [json.loads(line) for line in args.resume.read_text().splitlines() if line]
+    if resume is not None:
+        rows = [json.loads(line) for line in resume.read_text().splitlines() if line]
     done = {(_key(r), r["seed"]) for r in rows}
     jobs = [
         (c, s)
         for c in CELLS
         for s in seeds(c)
-        if (not args.modules or c[0] in args.modules) and (c, s) not in done
+        if (not modules or c[0] in modules) and (c, s) not in done
     ]
     jobs.sort(key=lambda job: job[0][0])  # the cheap small loops first
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    partial = args.out.with_suffix(".jsonl")
-    with ProcessPoolExecutor(args.workers) as pool, partial.open("a") as log:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    partial = out.with_suffix(".jsonl")
+    with ProcessPoolExecutor(workers) as pool, partial.open("a") as log:
         for row in pool.map(run_cell, jobs):
             rows.append(row)
             log.write(json.dumps(row) + "\n")
             log.flush()
-    write(args.out, rows)
-    return 0
+    write(out, rows)
 
 
 def write(out: Path, rows: Sequence[dict[str, Any]]) -> None:
     """The sweep's JSON: settings, every run's row and the per-cell summary."""
     data = {"seconds": SECONDS, "seeds": list(SEEDS), "rows": rows, "summary": summarise(rows)}
     out.write_text(json.dumps(data, indent=1) + "\n")
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
