@@ -12,10 +12,10 @@ spelled out (``theta``, ``deg``) instead of failing after the work is done.
 
 from __future__ import annotations
 
-import argparse
 import codecs
 import re
-from typing import TextIO
+from collections.abc import Sequence
+from typing import Protocol, TextIO
 
 from protocol.checker.markov import IncompleteError
 from protocol.guard import BudgetError, Interrupted
@@ -29,6 +29,7 @@ __all__ = [
     "EXIT_OK",
     "EXIT_STOPPED",
     "EXIT_VIOLATED",
+    "Options",
     "ascii_streams",
     "exit_code",
     "flag_for",
@@ -110,7 +111,23 @@ def one_line(message: str) -> str:
     return f"{first[: MAX_MESSAGE - 40]}... ({len(first):,} characters in all)"
 
 
-def flag_for(parser: argparse.ArgumentParser | None, parameter: str) -> str | None:
+class _Option(Protocol):
+    @property
+    def dest(self) -> str: ...
+    @property
+    def option_strings(self) -> Sequence[str]: ...
+
+
+class Options(Protocol):
+    """A command's options, as `flag_for` reads them: an ``argparse.ArgumentParser`` is one
+    (its ``_actions``, each with the ``dest`` it sets and its ``option_strings``). A protocol,
+    so that argparse stays in the CLI layer (`sim.cli`, `sim.commands`)."""
+
+    @property
+    def _actions(self) -> Sequence[_Option]: ...
+
+
+def flag_for(parser: Options | None, parameter: str) -> str | None:
     """The option of ``parser`` that sets ``parameter`` (its longest spelling), if any."""
     if parser is None:
         return None
@@ -120,7 +137,7 @@ def flag_for(parser: argparse.ArgumentParser | None, parameter: str) -> str | No
     return None
 
 
-def _with_flag(message: str, err: BaseException, parser: argparse.ArgumentParser | None) -> str:
+def _with_flag(message: str, err: BaseException, parser: Options | None) -> str:
     parameter = getattr(err, "parameter", None)
     if not isinstance(parameter, str):
         return message
@@ -144,7 +161,7 @@ def _stopped(err: BaseException) -> str | None:
 def exit_code(
     err: BaseException,
     input_errors: tuple[type[BaseException], ...],
-    parser: argparse.ArgumentParser | None = None,
+    parser: Options | None = None,
 ) -> tuple[int, str]:
     """The exit code of ``err`` and the one line to print (``input_errors``: bad input)."""
     text = str(err) or type(err).__name__
