@@ -75,6 +75,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     from sweep.runner import run_sweep
+    from sweep.store import read_rows
     from sweep.sweepfile import load
 
     refuse_together(args, "--scheduler", "--workers", "the scheduler's cluster has its own workers")
@@ -104,7 +105,8 @@ def _run(args: argparse.Namespace) -> int:
     )
     if summary.lost:
         print(
-            f"sweep: {summary.lost} cells not run: the scheduler went away; run again to resume",
+            f"sweep: the scheduler went away: {summary.lost} cells not run; the "
+            f"{len(read_rows(out))} finished are in {out / 'results.csv'}: run again to resume",
             file=sys.stderr,
         )
     if summary.failed:

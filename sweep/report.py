@@ -1,9 +1,11 @@
 """``rolltrack sweep report OUT``: a sweep's results as the table its study needs, and its plot.
 
 - ``timeout-table``: the table of docs/findings.md (n, D, G, smallest T, the formula,
-  configurations, states, seconds) and a heat map over n x D (colour: seconds, text: T);
-- ``loop-verdicts``: per (n, D), how many configurations each reading settles right, by kind
-  of configuration, and the same as a verdict grid (readings x kinds);
+  configurations, states, CPU seconds and wall seconds) and a heat map over n x D (colour:
+  seconds, text: T);
+- ``loop-verdicts``: how many configurations each reading settles right per (n, D), of how
+  many run and how many are not run yet; what a cell cost (CPU seconds, states, peak memory);
+  then per (n, D) the same by kind of configuration, and as a verdict grid (readings x kinds);
 - ``ac-pass``: per (n, P, D, W, oriented), configurations settled and the worst settling time;
 - ``ringsize-sampling`` and ``recover``: rates pooled over seeds with Wilson 95% intervals,
   plotted as points with their intervals;
@@ -22,7 +24,7 @@ from typing import Any
 
 from sweep.studies import READING_NAMES, Study
 
-__all__ = ["plot", "render", "wilson"]
+__all__ = ["plot", "render", "verdict_costs", "verdict_summary", "wilson"]
 
 Row = dict[str, Any]
 Z95 = 1.959963984540054
@@ -75,15 +77,73 @@ def _unanswered(rows: Sequence[Row]) -> str:
 
 def _timeouts(study: Study, rows: Sequence[Row]) -> str:
     lines = [
-        "| n | D | G | smallest T (checker) | G + (n-2)D + 1 | configurations | states | s |",
-        "|---|---|---|---|---|---|---|---|",
+        "| n | D | G | smallest T (checker) | G + (n-2)D + 1 | configurations | states | "
+        "CPU s | s |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for (n, d, _), (r, *_) in _by(rows, "modules", "delay", "period").items():
         formula = str(r["formula"]) if n >= 3 else "1 (no FT&BK off a loop)"
         lines.append(
             f"| {n} | {d} | {r['period']} | {r['found']} | {formula} | {r['configurations']} | "
-            f"{r['states']:,} | {float(r['seconds']):.1f} |"
+            f"{r['states']:,} | {_cpu(r):.1f} | {float(r['seconds']):.1f} |"
         )
+    return "\n".join(lines)
+
+
+def _cpu(row: Row) -> float:
+    return float(row.get("cpu_seconds") or 0.0)
+
+
+def _configurations(study: Study, n: int) -> int | None:
+    """How many configurations a (n, ...) cell of the study's index field has."""
+    index = study.field("configuration")
+    if index is None or index.count is None:
+        return None
+    return index.count({"modules": n})
+
+
+def verdict_summary(study: Study, rows: Sequence[Row]) -> str:
+    """Per reading and (n, D): how many configurations settle right, of how many run, and how
+    many of the enumeration are not run yet (the table of docs/findings.md, Sweeps)."""
+    answered = _ok(rows)
+    groups = _by(answered, "modules", "delay")
+    head = " | ".join(f"n = {n}, D = {d}" for n, d in groups)
+    lines = [f"| reading | {head} |", "|---" * (len(groups) + 1) + "|"]
+    for reading, name in READING_NAMES.items():
+        cells = []
+        for (n, _), group in groups.items():
+            mine = [r for r in group if r["reading"] == reading]
+            total = _configurations(study, int(n))
+            right = sum(bool(r["right"]) for r in mine)
+            if not mine:
+                cells.append(f"not run ({total})")
+            elif total is None or len(mine) == total:
+                cells.append(f"{right} of {len(mine)}")
+            else:
+                cells.append(f"{right} of {len(mine)} run; {total - len(mine)} not run")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def verdict_costs(rows: Sequence[Row]) -> str:
+    """Per (n, D, reading): cells answered, CPU seconds a cell (mean, largest), the largest
+    search and the worker's peak resident memory."""
+    lines = [
+        "| n | D | reading | cells | CPU s a cell | largest CPU s | largest states | peak MB |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    answered = _ok(rows)
+    order = list(READING_NAMES)
+    for (n, d), group in _by(answered, "modules", "delay").items():
+        by_reading = sorted(_by(group, "reading").items(), key=lambda kv: order.index(kv[0][0]))
+        for (reading,), mine in by_reading:
+            cpu = [_cpu(r) for r in mine]
+            lines.append(
+                f"| {n} | {d} | {READING_NAMES[reading]} | {len(mine)} | "
+                f"{sum(cpu) / len(cpu):.2f} | {max(cpu):.1f} | "
+                f"{max(int(r['states'] or 0) for r in mine):,} | "
+                f"{max(float(r['peak_mb'] or 0.0) for r in mine):,.0f} |"
+            )
     return "\n".join(lines)
 
 
@@ -92,7 +152,7 @@ def _kinds(rows: Sequence[Row]) -> list[str]:
 
 
 def _verdicts(study: Study, rows: Sequence[Row]) -> str:
-    out = []
+    out = [verdict_summary(study, rows), "", verdict_costs(rows), ""]
     for (n, d), group in _by(rows, "modules", "delay").items():
         kinds = _kinds(group)
         checked = len({r["configuration"] for r in group})

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+import contextlib
 import importlib
 import itertools
 import logging
@@ -213,7 +214,8 @@ def _distributed(
     record: Callable[[Cell, dict[str, Any]], None],
 ) -> int:
     """Run ``todo`` on ``client``'s cluster, a window of cells at a time; the number of cells
-    lost with the scheduler (cancelled: not written, so a re-run does them)."""
+    not run because the scheduler went away (in flight and cancelled, or never sent: not
+    written, so a re-run does them)."""
     dist = _distributed_module()
     lim = sweep.limits
     queue = iter(enumerate(todo))
@@ -224,25 +226,30 @@ def _distributed(
     pending = dist.as_completed([], with_results=True, raise_errors=False)
 
     def submit(count: int) -> None:
+        if _gone(client):  # the scheduler went away: what is left is not run
+            return
         for i, cell in itertools.islice(queue, count):
-            future = client.submit(
-                run_cell,
-                sweep.study.name,
-                cell.config,
-                lim.max_seconds,
-                lim.max_memory,
-                limits,
-                pure=False,
-                key=f"{sweep.study.name}-{i}-{time.time_ns()}",
-            )
+            try:
+                future = client.submit(
+                    run_cell,
+                    sweep.study.name,
+                    cell.config,
+                    lim.max_seconds,
+                    lim.max_memory,
+                    limits,
+                    pure=False,
+                    key=f"{sweep.study.name}-{i}-{time.time_ns()}",
+                )
+            except dist.client.ClosedClientError:  # it closed between the check and now
+                return
             futures[future] = cell
             pending.add(future)
 
     window = _window(client)
     submit(window)
-    lost = done = 0
+    written = done = 0
     try:
-        for future, value in pending:
+        for future, value in _as_they_finish(pending, client):
             cell = futures.pop(future)
             future.release()
             done += 1
@@ -251,14 +258,41 @@ def _distributed(
             submit(window - len(futures))
             if isinstance(value, dict) and "status" in value:
                 record(cell, value)
-            elif _cancelled(value, dist):
-                lost += 1
-            else:
+                written += 1
+            elif not _cancelled(value, dist):
                 record(cell, _failure(value))
+                written += 1
     finally:
-        if futures:
-            client.cancel(list(futures))
-    return lost + len(futures)
+        if futures and not _gone(client):
+            with contextlib.suppress(Exception):  # the scheduler may go while we cancel
+                client.cancel(list(futures))
+    return len(todo) - written
+
+
+def _as_they_finish(pending: Any, client: Any) -> Iterator[tuple[Any, Any]]:
+    """``(future, result)`` from ``pending`` (a ``distributed.as_completed``) as tasks finish,
+    until none is left in flight or the client has lost its scheduler for good.
+
+    A client whose scheduler goes away tries to reconnect (for its ``timeout``), then closes,
+    and the tasks it had in flight never finish: iterating ``as_completed`` itself would wait
+    for ever, so the client's status is checked between waits."""
+    condition = getattr(pending, "thread_condition", None)
+    while not pending.is_empty():
+        if pending.has_ready():
+            yield next(pending)
+            continue
+        if _gone(client):
+            return
+        if condition is None:
+            time.sleep(0.05)
+        else:
+            with condition:
+                condition.wait(timeout=0.1)
+
+
+def _gone(client: Any) -> bool:
+    """Whether ``client`` has closed (after its scheduler went away and did not come back)."""
+    return getattr(client, "status", "running") in ("closing", "closed")
 
 
 def _window(client: Any) -> int:
@@ -292,7 +326,7 @@ def _client(client: Any, scheduler: str | None, workers: int) -> Iterator[Any]:
         return
     if scheduler is not None:
         try:
-            remote = _distributed_module().Client(scheduler, timeout="10s")
+            remote = _distributed_module().Client(scheduler, timeout=SCHEDULER_TIMEOUT)
         except (OSError, TimeoutError, ValueError) as err:
             raise SweepError(f"--scheduler {scheduler}: no scheduler answers ({err})") from None
         try:
@@ -324,6 +358,10 @@ def local_cluster(workers: int) -> Iterator[Any]:
     finally:
         _quiet_close(local, cluster)
 
+
+SCHEDULER_TIMEOUT = 10.0
+"""Seconds a client of ``--scheduler`` waits for it to answer, at the start and again when the
+connection drops (reconnecting); then the cells in flight are counted lost (not written)."""
 
 TIMEOUTS = {"distributed.comm.timeouts.connect": "60s", "distributed.comm.timeouts.tcp": "120s"}
 """Dask's comm timeouts, doubled and more: a worker or a scheduler starved of CPU by other work

@@ -6,7 +6,8 @@ yet, so each study's fields are the parameters of the function it wraps, with th
 
 - ``timeout-table`` (a check): `specs.loop_sweeps.smallest_timeout` for one (n, D[, G]);
 - ``loop-verdicts`` (a check): what ``isInLoop`` settles to on one FRONT/BACK configuration
-  under one reading (`specs.loop_sweeps.READINGS`), as ``verdicts`` counts them;
+  under one reading (`specs.loop_sweeps.READINGS`), as ``verdicts`` counts them (the flags of
+  all modules as a string of T and F, `bits`);
 - ``ac-pass`` (a check): AC on one six-port configuration, a link removed
   (`specs.loop_sweeps.ac_sweep`, one configuration per cell);
 - ``ringsize-sampling`` (an analysis): `specs.ringsize_sampling.sample_error`, seeded;
@@ -28,7 +29,7 @@ from typing import Any, Literal
 from sweep.errors import SweepError
 from sweep.fields import Field
 
-__all__ = ["READING_NAMES", "STUDIES", "Figures", "Study", "get"]
+__all__ = ["READING_NAMES", "STUDIES", "Figures", "Study", "bits", "get"]
 
 Figures = tuple[dict[str, Any], int | None]
 """What a cell's run returns: its figures by column, and the states it explored (or None)."""
@@ -123,11 +124,23 @@ def _verdict(c: Mapping[str, Any]) -> Figures:
     figures = {
         "topology": str(topology),
         "kind": kind_of(topology),
-        "truth": truth,
-        "settles_to": "|".join(sorted(str(v) for v in settles)),
+        "truth": bits(truth),
+        "settles_to": "|".join(sorted(bits(v) for v in settles)),
         "right": settles == {truth},
     }
     return figures, result.states
+
+
+def bits(flags: object) -> str:
+    """Every module's ``isInLoop`` (a tuple of booleans) as one letter, module 0 first: ``T``
+    true, ``F`` false (``truth`` and each value ``settles_to`` lists, ``|`` between them).
+
+    >>> bits((True, False, False))
+    'TFF'
+    """
+    if not isinstance(flags, tuple):
+        raise TypeError(f"isInLoop flags are a tuple, got {flags!r}")
+    return "".join("T" if flag else "F" for flag in flags)
 
 
 def _ac(c: Mapping[str, Any]) -> Figures:

@@ -1,19 +1,25 @@
 """Sweeps on a LocalCluster of two worker processes on loopback: the same answers as the
 serial run, nothing lost when a worker dies mid-cell, resuming skips what is done, and Ctrl-C
-leaves a complete file."""
+or losing the scheduler (or the whole cluster) mid-sweep leaves a complete file of the finished
+cells."""
 
 from __future__ import annotations
 
+import contextlib
+import json
 import os
 import signal
 import subprocess
 import sys
+import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+from sweep import runner
 from sweep.runner import run_sweep
 from sweep.store import RESULTS, read_rows
 from sweep.sweepfile import parse
@@ -150,3 +156,98 @@ def test_ctrl_c_leaves_a_complete_file_of_the_finished_cells(tmp_path: Path) -> 
     rows = read_rows(out)
     assert 3 <= len(rows) < 40 and len(text.splitlines()) == 1 + len(rows)
     assert all(r["status"] == "ok" for r in rows)
+
+
+Cluster = tuple[str, "subprocess.Popen[bytes]", "subprocess.Popen[bytes]"]
+
+
+def _spawn(words: list[str]) -> subprocess.Popen[bytes]:
+    """A process of its own session (a process group to kill whole), quiet."""
+    return subprocess.Popen(
+        words, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+
+
+@pytest.fixture
+def remote_cluster(tmp_path: Path) -> Iterator[Cluster]:
+    """A scheduler and one worker of one thread, each its own process (group) on loopback,
+    as ``dask scheduler`` and ``dask worker`` start them on a cluster: (address, both)."""
+    dask = str(Path(sys.executable).with_name("dask"))
+    info = tmp_path / "scheduler.json"
+    scheduler = _spawn(
+        [dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+         "--scheduler-file", str(info)]
+    )  # fmt: skip
+    procs = [scheduler]
+    try:
+        deadline = time.monotonic() + 60
+        while not info.exists() or not info.read_text().strip():
+            assert time.monotonic() < deadline and scheduler.poll() is None, "no scheduler"
+            time.sleep(0.05)
+        address = json.loads(info.read_text())["address"]
+        worker = _spawn(
+            [dask, "worker", "--scheduler-file", str(info), "--nthreads", "1", "--nworkers", "1",
+             "--no-dashboard"]
+        )  # fmt: skip
+        procs.append(worker)
+        yield address, scheduler, worker
+    finally:
+        for proc in procs:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=30)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("lose", ["scheduler", "whole cluster"])
+def test_losing_the_scheduler_mid_sweep_leaves_a_complete_file_and_says_so(
+    remote_cluster: Cluster,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    lose: str,
+) -> None:
+    from sim.cli import main
+
+    address, scheduler, worker = remote_cluster
+    monkeypatch.setattr(runner, "SCHEDULER_TIMEOUT", 2.0)  # the client's reconnection window
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(calibrate(30, 0.1))
+    out = tmp_path / "out"
+    results = out / RESULTS
+    killed = threading.Event()
+
+    def kill_after_three_cells() -> None:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            if results.exists() and len(results.read_text().splitlines()) >= 1 + 3:
+                os.killpg(scheduler.pid, signal.SIGKILL)
+                if lose == "whole cluster":
+                    os.killpg(worker.pid, signal.SIGKILL)
+                killed.set()
+                return
+            time.sleep(0.02)
+
+    watcher = threading.Thread(target=kill_after_three_cells, daemon=True)
+    watcher.start()
+    started = time.monotonic()
+    code = main(["sweep", "run", str(sweep), "--scheduler", address, "--out", str(out)])
+    watcher.join()
+    captured = capsys.readouterr()
+    assert killed.is_set(), "the sweep ended before three cells were in"
+    assert time.monotonic() - started < 60  # not waiting for ever on tasks that never finish
+    assert code == 3, captured.err
+    text = results.read_text()
+    rows = read_rows(out)
+    assert text.endswith("\n") and len(text.splitlines()) == 1 + len(rows)  # complete rows only
+    assert 3 <= len(rows) < 30 and all(r["status"] == "ok" for r in rows)
+    assert "Traceback" not in captured.err
+    said = [line for line in captured.err.splitlines() if line.startswith("sweep: the scheduler")]
+    assert said == [
+        f"sweep: the scheduler went away: {30 - len(rows)} cells not run; the {len(rows)} "
+        f"finished are in {results}: run again to resume"
+    ], captured.err
+    # and a re-run (here one by one, without Dask) does only the cells that were lost
+    again = run_sweep(parse(calibrate(30, 0.1)), out, workers=0)
+    assert (again.skipped, again.ok) == (len(rows), 30 - len(rows))
+    assert sorted(r["index"] for r in read_rows(out)) == list(range(30))

@@ -1,56 +1,258 @@
-"""The committed tables of docs/findings.md against what their sweep files give.
+"""The committed numbers of docs/findings.md against the committed sweep outputs.
 
-The timeout table (Loop detection) is ``sweeps/timeout_table.toml``; its cheap cells (n <= 4,
-every D: a few seconds) are run here through the sweep, one by one, and every committed
-number but the seconds must be what the sweep's report prints. The other cells are re-derived
-by ``tests/specs/test_loop_table.py`` under ``make test-long``, or by
-``rolltrack sweep run sweeps/timeout_table.toml``.
+Each table or count below is re-derived from a results file under ``results/sweeps/`` (what
+``rolltrack sweep run SWEEP.toml --out results/sweeps/NAME`` wrote, and resumes), through the
+same `sweep.report` functions ``rolltrack sweep report`` prints with, so a finding is read off
+data, not typed by hand:
+
+- Loop detection: the timeout table (every number but the seconds), the verdicts of 6 modules
+  at D = 2 and the kinds of its 45 configurations, AC's settling time on two modules;
+- Ring size: the sampled table (every number but the seconds);
+- Sweeps: which results are committed and how many cells each holds, the verdicts of 8 modules
+  (how many settle right, of how many run) and what their cells cost, the timeout table to
+  n = 10.
+
+A folder not committed skips its tests; one holding part of its grid is checked on the cells
+it holds, and the Sweeps section's table of committed results says how many that is. The files
+themselves are checked against the code where that is cheap: the timeout table's cells with
+n <= 4 are run again here, and must give the committed rows.
 """
 
 from __future__ import annotations
 
 import re
+from collections import Counter
+from functools import cache
 from pathlib import Path
+from typing import Any
 
-from sweep.report import render
+import pytest
+
+from sweep.report import render, verdict_costs, verdict_summary
 from sweep.runner import run_sweep
-from sweep.store import read_rows
-from sweep.sweepfile import load
+from sweep.store import read_rows, study_of
+from sweep.sweepfile import load, parse
 
 ROOT = Path(__file__).resolve().parents[2]
 FINDINGS = ROOT / "docs" / "findings.md"
-ROW = re.compile(
-    r"^(\| (\d+) \| (\d+) \| \d+ \| \d+ \| [^|]+ \| \d+ \| [\d,]+ \|) [\d.]+ \|$", re.M
-)
+RESULTS = ROOT / "results" / "sweeps"
+SWEEPS = ROOT / "sweeps"
+ROW = re.compile(r"^\| (\d+) \| (\d+) \| \d+ \| .*\|$", re.M)
+"""A row of a timeout table (n, D first)."""
+
+Row = dict[str, Any]
 
 
-def _loop_section() -> str:
+def section(title: str) -> str:
+    """The text of the findings section ``## title`` (to the next ``## ``)."""
     text = FINDINGS.read_text()
-    start = text.index("## Loop detection")
-    return text[start : text.find("\n## ", start + 3)]
+    start = text.index(f"\n## {title}\n")
+    end = text.find("\n## ", start + 3)
+    return text[start : end if end != -1 else len(text)]
 
 
-def committed() -> dict[tuple[int, int], str]:
-    """The committed timeout table's rows without their seconds, by (n, D)."""
-    return {(int(n), int(d)): row for row, n, d in ROW.findall(_loop_section())}
+def cells(line: str) -> list[str]:
+    """The cells of a Markdown table row."""
+    return [c.strip() for c in line.strip().strip("|").split("|")]
 
 
-def test_the_timeout_sweep_file_has_exactly_the_committed_cells() -> None:
-    sweep = load(ROOT / "sweeps" / "timeout_table.toml")
-    cells = {(c.config["modules"], c.config["delay"]) for c in sweep.cells()}
-    assert cells == set(committed()) == {(n, d) for n in range(2, 9) for d in (1, 2, 3)}
+@cache
+def rows(name: str) -> tuple[Row, ...]:
+    """The committed results of ``results/sweeps/NAME``: the latest row of every cell (the
+    test is skipped when the folder is not committed: the Sweeps section lists what is)."""
+    if not (RESULTS / name).is_dir():
+        pytest.skip(f"results/sweeps/{name} is not committed")
+    return tuple(read_rows(RESULTS / name))
 
 
-def test_the_committed_timeout_table_is_what_the_sweep_gives_on_its_cheap_cells(
-    tmp_path: Path,
-) -> None:
-    sweep = load(ROOT / "sweeps" / "timeout_table.toml")
+def ok(name: str) -> list[Row]:
+    return [r for r in rows(name) if r["status"] == "ok"]
+
+
+def timeout_rows(text: str, columns: int = 7) -> dict[tuple[int, int], list[str]]:
+    """The rows of the timeout tables in ``text`` by (n, D): their first ``columns`` cells
+    (n, D, G, T, the formula, configurations, states: the seconds left out)."""
+    return {
+        (int(m[1]), int(m[2])): cells(m[0])[:columns]
+        for m in ROW.finditer(text)
+        if len(cells(m[0])) >= 8
+    }
+
+
+def report(name: str) -> str:
+    """What ``rolltrack sweep report results/sweeps/NAME`` prints."""
+    found = list(rows(name))
+    return render(study_of(RESULTS / name), found)
+
+
+# -- which results are committed ------------------------------------------------------------
+
+
+def committed_line(name: str) -> str:
+    """The Sweeps section's line for ``results/sweeps/NAME``: the sweep file, the cells it
+    holds (answered, stopped by a limit) and the cells of the grid."""
+    sweep = load(SWEEPS / f"{name}.toml")
+    found = Counter(r["status"] for r in rows(name))
+    stopped = f", {found['stopped']} stopped by a limit" if found["stopped"] else ""
+    return (
+        f"| `results/sweeps/{name}` | `sweeps/{name}.toml` | {found['ok']:,}{stopped} | "
+        f"{len(sweep.cells()):,} |"
+    )
+
+
+def test_every_committed_result_is_a_sweep_file_s_and_listed_with_its_cells() -> None:
+    folders = sorted(p.name for p in RESULTS.iterdir() if p.is_dir())
+    assert folders, "no committed sweep results"
+    text = section("Sweeps")
+    for name in folders:
+        assert (SWEEPS / f"{name}.toml").exists(), name
+        sweep = load(SWEEPS / f"{name}.toml")
+        wrote = parse((RESULTS / name / "sweep.toml").read_text(), name=name)
+        assert (wrote.study, wrote.cells(), wrote.limits) == (
+            sweep.study,
+            sweep.cells(),
+            sweep.limits,
+        ), f"{name}: the results were written by another grid than its sweep file's"
+        assert study_of(RESULTS / name) == sweep.study
+        assert not [r for r in rows(name) if r["status"] in ("error", "killed")], name
+        assert committed_line(name) in text, committed_line(name)
+
+
+# -- Loop detection ----------------------------------------------------------------------------
+
+
+def test_the_committed_timeout_table_is_the_committed_sweep_s() -> None:
+    committed = timeout_rows(section("Loop detection"))
+    assert set(committed) == {(n, d) for n in range(2, 9) for d in (1, 2, 3)}
+    sweep = load(SWEEPS / "timeout_table.toml")
+    assert {(c.config["modules"], c.config["delay"]) for c in sweep.cells()} == set(committed)
+    derived = timeout_rows(report("timeout_table"))  # every cell the file holds so far
+    assert derived
+    for cell, row in derived.items():
+        assert committed[cell] == row, cell
+
+
+def test_the_timeout_sweep_s_cheap_cells_are_what_the_checker_gives_now(tmp_path: Path) -> None:
+    sweep = load(SWEEPS / "timeout_table.toml")
     cheap = [c for c in sweep.cells() if c.config["modules"] <= 4]
     summary = run_sweep(sweep, tmp_path / "out", workers=0, cells=cheap)
     assert summary.ok == len(cheap) == 9
-    printed = ROW.findall(render(sweep.study, read_rows(tmp_path / "out")))
-    rows = {(int(n), int(d)): row for row, n, d in printed}
-    assert set(rows) == {(n, d) for n in (2, 3, 4) for d in (1, 2, 3)}
-    table = committed()
-    for cell, row in rows.items():
-        assert table[cell] == row, cell
+    now = timeout_rows(render(sweep.study, read_rows(tmp_path / "out")))
+    assert set(now) == {(n, d) for n in (2, 3, 4) for d in (1, 2, 3)}
+    committed = timeout_rows(report("timeout_table"))
+    for cell, row in now.items():
+        if cell in committed:
+            assert committed[cell] == row, cell
+
+
+def test_the_six_module_verdicts_at_delay_two_are_the_committed_sweep_s() -> None:
+    text = section("Loop detection")
+    table = re.search(r"\| reading \(n = 6, D = 2, static\) \|.*?\n\n", text, re.S)
+    assert table is not None
+    lines = [line for line in table[0].splitlines()[2:] if line.strip()]
+    committed = {cells(line)[0]: cells(line)[1].split(" (")[0] for line in lines}
+    names = {
+        "paper": "paper",
+        "paper + fresh numbers": "fresh",
+        "paper + fresh numbers + oriented types": "fresh-oriented",
+        "fixed (all four fixes)": "fixed",
+    }
+    at_two = [r for r in ok("loop_verdicts_n6") if r["delay"] == 2]
+    if len(at_two) < 4 * 45:
+        pytest.skip(
+            f"results/sweeps/loop_verdicts_n6 holds {len(at_two)} of the 180 cells at D = 2"
+        )
+    derived = {}
+    for shown, reading in names.items():
+        mine = [r for r in at_two if r["reading"] == reading]
+        derived[shown] = f"{sum(bool(r['right']) for r in mine)} of {len(mine)}"
+    assert derived == committed
+
+
+def kinds(found: list[Row]) -> Counter[str]:
+    """How many configurations of each kind (each counted once)."""
+    return Counter(str(r["kind"]) for r in {r["configuration"]: r for r in found}.values())
+
+
+def kind_sentence(count: Counter[str], total: int) -> str:
+    """``The 45 are 1 rolling loop, 8 mis-oriented cycles, ...`` as findings words it."""
+    chains = sum(v for k, v in count.items() if k.startswith("mis-oriented chain"))
+    return (
+        f"The {total} are {count['rolling loop']} rolling loop, {count['mis-oriented cycle']} "
+        f"mis-oriented cycles, {count['oriented chain']} consistently oriented chain and "
+        f"{chains} mis-oriented chains ({count['mis-oriented chain, 0 BK ends']} with no BK end, "
+        f"{count['mis-oriented chain, 1 BK end']} with one, "
+        f"{count['mis-oriented chain, 2 BK ends']} with two)"
+    )
+
+
+def test_the_kinds_of_the_six_module_configurations_are_the_committed_sweep_s() -> None:
+    found = kinds([r for r in ok("loop_verdicts_n6") if r["delay"] == 1])
+    assert sum(found.values()) == 45  # every configuration, under some reading
+    text = " ".join(section("Loop detection").split())
+    assert kind_sentence(found, 45) in text, kind_sentence(found, 45)
+
+
+AC_CLAIM = (
+    "Checked on every six-port configuration of up to 2 modules for (P, D) = (1, 1), (2, 1), "
+    "(1, 2), with and without the orientation fix (W + 1 = 3, 4, 4 ticks, reached)."
+)
+
+
+def test_ac_settles_on_two_modules_within_the_committed_ticks() -> None:
+    assert AC_CLAIM in " ".join(section("Loop detection").split())
+    found = ok("ac_two_modules")
+    assert len(found) == len(load(SWEEPS / "ac_two_modules.toml").cells())
+    for (p, d), ticks in {(1, 1): 3, (2, 1): 4, (1, 2): 4}.items():
+        for oriented in (False, True):
+            mine = [
+                r for r in found if (r["period"], r["delay"], r["oriented"]) == (p, d, oriented)
+            ]
+            assert mine and all(r["settled"] for r in mine), (p, d, oriented)
+            assert max(r["worst"] for r in mine) == ticks, (p, d, oriented)
+
+
+# -- Ring size -------------------------------------------------------------------------------
+
+
+SAMPLE_ROW = re.compile(r"^\| (\d+) \| (\d+) \| \d+ / \d+ \|.*\|$", re.M)
+
+
+def sample_rows(text: str) -> dict[tuple[int, int], list[str]]:
+    """The sampled ring-size rows by (N, R): N, R, wrong runs, P, interval, mean steps."""
+    return {(int(m[1]), int(m[2])): cells(m[0])[:6] for m in SAMPLE_ROW.finditer(text)}
+
+
+def test_the_sampled_ring_size_table_is_the_committed_sweep_s() -> None:
+    committed = sample_rows(section("Ring size and leader election"))
+    assert len(committed) == 15
+    derived = sample_rows(report("ringsize_sampling"))  # every cell the file holds so far
+    assert derived
+    for cell, row in derived.items():
+        assert committed[cell] == row, cell
+
+
+# -- Sweeps ----------------------------------------------------------------------------------
+
+
+def test_the_eight_module_verdicts_are_the_committed_sweep_s() -> None:
+    text = section("Sweeps")
+    name = "loop_verdicts_n8"
+    study = study_of(RESULTS / name)
+    summary = verdict_summary(study, list(rows(name)))
+    costs = verdict_costs(list(rows(name)))
+    assert summary in text, summary
+    assert costs in text, costs
+    fixed_one = [r for r in ok(name) if (r["delay"], r["reading"]) == (1, "fixed")]
+    if len(fixed_one) == 158:
+        assert kind_sentence(kinds(fixed_one), 158) in " ".join(text.split())
+
+
+@pytest.mark.parametrize("name", ["timeout_table_n10"])
+def test_the_timeout_table_to_ten_modules_is_the_committed_sweep_s(name: str) -> None:
+    rows(name)  # skipped when not committed
+    committed = timeout_rows(section("Sweeps"), columns=9)
+    derived = timeout_rows(report(name), columns=9)
+    assert derived and set(derived) <= set(committed)
+    for cell, row in derived.items():
+        assert committed[cell] == row, cell
