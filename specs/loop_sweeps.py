@@ -298,9 +298,10 @@ def run_sweep_file(name: str, *, delay: int | None = None) -> list[dict[str, Any
     the committed cells are skipped, so this prints the committed numbers at once."""
     from sweep.runner import run_sweep
     from sweep.store import read_rows
-    from sweep.sweepfile import load
+    from sweep.sweepfile import parse
 
-    sweep = load(SWEEP_FILES / f"{name}.toml")
+    path = SWEEP_FILES / f"{name}.toml"
+    sweep = parse(path.read_text(), name=f"sweeps/{path.name}")  # as the results record it
     cells = [c for c in sweep.cells() if delay is None or c.config.get("delay") == delay]
     run_sweep(sweep, RESULTS / name, workers=0, cells=cells)
     keys = {c.key for c in cells}
