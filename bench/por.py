@@ -18,7 +18,8 @@ import time
 from protocol.checker import check, explore
 from protocol.checker.properties import Property
 from protocol.system import System
-from specs import commands
+from specs.commands import check as check_command
+from specs.commands.models import build_model
 
 ROWS: list[tuple[str, str | None, bool]] = [
     ("election -n 4", "at most one leader", False),
@@ -42,10 +43,9 @@ ROWS: list[tuple[str, str | None, bool]] = [
 def build(argv: str, only: str | None) -> tuple[System, list[Property]]:
     """The model and safety properties ``rolltrack check ARGV`` builds."""
     parser = argparse.ArgumentParser()
-    commands.register(parser.add_subparsers(dest="command"))
+    check_command.register(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["check", *argv.split()])
-    commands._validate(args)
-    built = args.spec.build(args)
+    built = build_model(args)
     props = [p for p in built.properties if not p.kind.liveness]
     return built.system, [p for p in props if only is None or p.name == only]
 

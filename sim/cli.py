@@ -37,9 +37,9 @@ __all__ = ["COMMAND_MODULES", "UsageError", "build_parser", "main"]
 
 COMMAND_MODULES: tuple[str, ...] = (
     "protocol.commands.topologies",
-    "specs.commands",
-    "specs.analyze",
-    "specs.export_cli",
+    "specs.commands.check",
+    "specs.commands.analyze",
+    "specs.commands.export",
     "sim.commands.simulate",
     "kinematics.commands",
     "sim.commands.demo",
@@ -92,7 +92,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, tuple[type[Exception], ...]
         module.register(sub)
         errors.extend(module.INPUT_ERRORS)
     from protocol.commands.topologies import use_checkers
-    from specs.loop_cli import TOPOLOGY_CHECKERS
+    from specs.loop_models import TOPOLOGY_CHECKERS
 
     use_checkers(sub, TOPOLOGY_CHECKERS)  # the checks of `topologies --check`, handed in
     for p in _parsers(parser):

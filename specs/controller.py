@@ -34,11 +34,12 @@ Properties (`controller_properties`):
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from protocol.checker.properties import Property, always, sometimes, stabilises
+from protocol.config import option
 from protocol.controller import ControllerConfig, Source, program
 from protocol.hormone import HormoneState
 from protocol.modes import Mode, ModesState, Remote
@@ -47,6 +48,7 @@ from protocol.orientation import Orientation, Side
 from protocol.recovery import Fault, RecoveryState
 from protocol.system import View
 from protocol.topology import Topology
+from specs.config import ModelConfig, network_of, topology_of
 from specs.loop import chain, loop_environment, truth_of
 from specs.registry import Built, ModelSpec, SpecError, register
 from specs.toys import ring
@@ -222,58 +224,57 @@ MAX_BUDGET = 9
 """The largest --falls, --tips, --command-budget and --steps."""
 
 
-def _common_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--falls", type=int, default=1, metavar="K", help="falls the world may make")
-    p.add_argument(
-        "--sides", choices=("left", "right", "both"), default="left", help="sides it falls on"
+@dataclass(frozen=True, kw_only=True)
+class WorldConfig(ModelConfig):
+    """What the world may do to the loop, shared by ``modes`` and ``controller``."""
+
+    falls: int = option(1, "falls the world may make", metavar="K")
+    sides: str = option("left", "sides it falls on", choices=("left", "right", "both"))
+    tips: int = option(0, "tip-over/landing moves", metavar="K")
+    commands: str | None = option(None, "remote commands: TURN, ROLL, STOP", metavar="C,C")
+    command_budget: int | None = option(
+        None, "remote commands the checker sends (default 1; needs --commands)", metavar="K"
     )
-    p.add_argument("--tips", type=int, default=0, metavar="K", help="tip-over/landing moves")
-    p.add_argument(
-        "--commands", default="", metavar="C,C", help="remote commands: TURN, ROLL, STOP"
-    )
-    p.add_argument("--command-budget", type=int, default=1, metavar="K")
-    p.add_argument("--steps", type=int, default=2, metavar="K", help="steps of the toy table")
+    steps: int = option(2, "steps of the toy table", metavar="K")
 
 
-def _modes_arguments(p: argparse.ArgumentParser) -> None:
-    _common_arguments(p)
-    p.add_argument(
-        "--reading",
+@dataclass(frozen=True, kw_only=True)
+class ModesConfig(WorldConfig):
+    """``rolltrack check modes``: Pseudocode 1 on a ring (loop, size and leader given)."""
+
+    reading: str = option(
+        "paper",
+        "Pseudocode 1 literally (paper), with all fixes, or one fix at a time",
         choices=("paper", "fixed", "no-fallthrough", "no-override", "wait-for-size"),
-        default="paper",
-        help="Pseudocode 1 literally (paper), with all fixes, or one fix at a time",
     )
-    p.add_argument(
-        "--receivers",
+    receivers: str | None = option(
+        None,
+        "every module hears each command at once (one broadcast, the default) or one at a time",
         choices=("one", "each"),
-        default="one",
-        help="every module hears each command at once (one broadcast) or one at a time",
     )
-    p.add_argument("--landing", action="store_true", help="commands wait for a landing")
+    landing: bool = option(False, "commands wait for a landing")
 
 
-def _controller_arguments(p: argparse.ArgumentParser) -> None:
-    _common_arguments(p)
-    p.add_argument(
-        "--start",
+@dataclass(frozen=True, kw_only=True)
+class ProgramConfig(WorldConfig):
+    """``rolltrack check controller``: the whole module program."""
+
+    start: str = option(
+        "chain",
+        "a chain that closes into the loop (default) or the loop itself",
         choices=("chain", "ring"),
-        default="chain",
-        help="a chain that closes into the loop (default) or the loop itself",
     )
-    p.add_argument("--open", action="store_true", help="the loop may also open again")
-    p.add_argument(
-        "--sources",
-        default="oracle",
+    open: bool = option(False, "the loop may also open again")
+    sources: str = option(
+        "oracle",
+        "protocol layers to run instead of oracles: none (oracle), ac, size, leader, all",
         metavar="LAYERS",
-        help="protocol layers to run instead of oracles: none (oracle), ac, size, leader, all",
     )
-    p.add_argument("--ids", type=int, default=2, metavar="R", help="ring-size ids")
-    p.add_argument(
-        "--fall-anytime",
-        action="store_true",
-        help="the loop may fall at any moment (default: only while it rolls)",
+    ids: int = option(2, "ring-size ids", metavar="R")
+    fall_anytime: bool = option(
+        False, "the loop may fall at any moment (default: only while it rolls)"
     )
-    p.add_argument("--paper", action="store_true", help="the paper's program as written")
+    paper: bool = option(False, "the paper's program as written")
 
 
 def _sides(text: str) -> tuple[Side, ...]:
@@ -290,41 +291,43 @@ def _commands(text: str) -> tuple[Remote, ...]:
     return tuple(out)
 
 
-def _world(args: argparse.Namespace) -> World:
-    from protocol.commands.guard import require
+def _world(args: WorldConfig) -> World:
+    from protocol.commands.guard import OptionError
 
-    why = "it bounds the remote commands the checker sends"
-    require(args, "--command-budget", "--commands", why)
-    require(args, "--receivers", "--commands", "it says who hears the remote commands")
+    needs = [("--command-budget", "it bounds the remote commands the checker sends")]
+    if isinstance(args, ModesConfig):
+        needs.append(("--receivers", "it says who hears the remote commands"))
+    for flag, why in needs:
+        if getattr(args, flag[2:].replace("-", "_")) is not None and args.commands is None:
+            raise OptionError(f"{flag} needs --commands: {why}")
     for flag in ("falls", "tips", "command_budget", "steps"):
-        if getattr(args, flag) < 0:
+        value = getattr(args, flag) or 0
+        if value < 0:
             raise SpecError(f"--{flag.replace('_', '-')} must be at least 0")
-        if getattr(args, flag) > MAX_BUDGET:
+        if value > MAX_BUDGET:
             raise SpecError(
                 f"--{flag.replace('_', '-')} must be at most {MAX_BUDGET} (each one more "
-                f"multiplies the states), got {getattr(args, flag):,}"
+                f"multiplies the states), got {value:,}"
             )
     if not 1 <= args.steps <= 9:
         raise SpecError(f"--steps must be 1..9, got {args.steps}")
     return World(falls=args.falls, sides=_sides(args.sides), tips=args.tips)
 
 
-def _delay(args: argparse.Namespace) -> int:
-    from specs.commands import network_from
-
-    net = network_from(args, Network(deadline=1))
+def _delay(args: ModelConfig) -> int:
+    net = network_of(args, Network(deadline=1))
     if net.lossy or net.duplicating or net.capacity is not None or net.order.value != "fifo":
         raise SpecError("the module program is checked on reliable FIFO links: --delay D only")
     return 1 if net.deadline is None else net.deadline
 
 
-def _modes_build(args: argparse.Namespace) -> Built:
+def _modes_build(args: ModesConfig) -> Built:
     from protocol.plan import Plan
 
     _world(args)  # --steps and the budgets, before the toy plan is built
-    if getattr(args, "topology", None):
+    if args.topology:
         raise SpecError("modes run on a ring of --modules N; it takes no --topology")
-    n, delay = args.modules, _delay(args)
+    n, delay = args.n, _delay(args)
     if n < 2:
         raise SpecError(f"--modules must be at least 2, got {n}")
     reading = args.reading
@@ -353,9 +356,9 @@ def _modes_build(args: argparse.Namespace) -> Built:
         ring(n),
         config,
         world=_world(args),
-        commands=_commands(args.commands),
-        command_budget=args.command_budget,
-        broadcast=args.receivers == "one",
+        commands=_commands(args.commands or ""),
+        command_budget=_budget(args),
+        broadcast=args.receivers in (None, "one"),
     )
     return Built(
         system,
@@ -378,16 +381,19 @@ def _sources(text: str) -> dict[str, Source]:
     }
 
 
-def _controller_build(args: argparse.Namespace) -> Built:
+def _budget(args: WorldConfig) -> int:
+    return 1 if args.command_budget is None else args.command_budget
+
+
+def _controller_build(args: ProgramConfig) -> Built:
     from protocol.plan import Plan
-    from specs.commands import topology_from
 
     _world(args)  # --steps and the budgets, before the toy plan is built
-    n, delay = args.modules, _delay(args)
+    n, delay = args.n, _delay(args)
     if n < 2:
         raise SpecError(f"--modules must be at least 2, got {n}")
     start = chain(n) if args.start == "chain" else ring(n)
-    topology = topology_from(args, start)
+    topology = topology_of(args, start)
     n = topology.modules
     options: dict[str, Any] = {
         "modules": n,
@@ -409,8 +415,8 @@ def _controller_build(args: argparse.Namespace) -> Built:
         config,
         world=_world(args),
         changes=changes,
-        commands=_commands(args.commands),
-        command_budget=args.command_budget,
+        commands=_commands(args.commands or ""),
+        command_budget=_budget(args),
         fall_while_rolling=not args.fall_anytime,
     )
     running = [k for k, v in _sources(args.sources).items() if v is Source.PROTOCOL]
@@ -427,7 +433,7 @@ register(
         "modes",
         "mode switching of Pseudocode 1 (loop, size and leader given)",
         _modes_build,
-        _modes_arguments,
+        ModesConfig,
         default_modules=3,
         min_modules=2,
         max_modules=100,
@@ -439,7 +445,7 @@ register(
         "controller",
         "the whole module program: detection, size, election, recovery, modes",
         _controller_build,
-        _controller_arguments,
+        ProgramConfig,
         default_modules=3,
         min_modules=2,
         max_modules=10,

@@ -24,16 +24,18 @@ analysis of `specs.election_analysis`.
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from protocol.checker.properties import Property, Reads, always, deadlock, eventually, sometimes
 from protocol.checker.reduce import Abstracted
+from protocol.config import option
 from protocol.election import Election, ElectionMsg, ElectionState, Rounds, Status
 from protocol.network import Network, Order, Startup
 from protocol.system import System, View
-from specs.registry import Built, ModelSpec, SpecError, register, require_affordable
+from specs.config import ModelConfig, network_of
+from specs.registry import Built, ModelSpec, SpecError, register
 from specs.toys import ring
 
 __all__ = [
@@ -268,35 +270,35 @@ def election(n: int, **options: Any) -> tuple[Abstracted, list[Property]]:
 
 
 # -- registration -------------------------------------------------------------------------------
-def _arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--ids", type=int, metavar="K", help="ids drawn from 1..K (default N)")
-    parser.add_argument(
-        "--rounds",
-        choices=[r.value for r in Rounds],
-        default=Rounds.NUMBERS.value,
-        help="send round numbers (Itai-Rodeh) or not (valid on FIFO links only)",
+@dataclass(frozen=True, kw_only=True)
+class ElectionConfig(ModelConfig):
+    """``rolltrack check election``: Itai-Rodeh election on a ring of ``modules`` (size known)."""
+
+    ids: int | None = option(None, "ids drawn from 1..K (default N)", metavar="K")
+    rounds: str = option(
+        Rounds.NUMBERS.value,
+        "send round numbers (Itai-Rodeh) or not (valid on FIFO links only)",
+        choices=tuple(r.value for r in Rounds),
     )
 
 
-def _build(args: argparse.Namespace) -> Built:
-    from specs.commands import network_from
+def _build(args: ElectionConfig) -> Built:
     from specs.election_variants import VARIANTS
 
-    net = network_from(args, Network())
+    net = network_of(args, Network())
     if net.lossy or net.duplicating or net.timed or net.capacity is not None:
         raise SpecError("the election model takes --network fifo or unordered only")
-    if getattr(args, "topology", None):
+    if args.topology:
         raise SpecError("the election runs on a ring of --modules N; it takes no --topology")
-    require_affordable(args.modules, args.ids or args.modules, args.max_states)
     rounds = Rounds(args.rounds)
     automaton = None
     if args.variant is not None:
-        if rounds is not Rounds.NUMBERS or args.network != "fifo":
+        if rounds is not Rounds.NUMBERS or args.network not in (None, "fifo"):
             raise SpecError(f"--variant {args.variant} fixes its own --rounds and --network")
-        automaton, rounds, forced = VARIANTS[args.variant](args.modules, args.ids)
+        automaton, rounds, forced = VARIANTS[args.variant](args.n, args.ids)
         net = Network(order=forced) if forced is not None else net
     system = election_system(
-        args.modules, ids=args.ids, rounds=rounds, order=net.order, automaton=automaton
+        args.n, ids=args.ids, rounds=rounds, order=net.order, automaton=automaton
     )
     what = args.variant or f"rounds {rounds.value}"
     # The adversarial `eventually` fails on every correct election (draws can clash for
@@ -306,7 +308,7 @@ def _build(args: argparse.Namespace) -> Built:
     return Built(
         system,
         props,
-        f"Itai-Rodeh election on a ring of {args.modules}, ids 1..{args.ids or args.modules}, "
+        f"Itai-Rodeh election on a ring of {args.n}, ids 1..{args.ids or args.n}, "
         f"{net.order.value} links, {what}",
     )
 
@@ -322,7 +324,8 @@ register(
         "election",
         "Itai-Rodeh leader election on the module ring (size known)",
         _build,
-        _arguments,
+        ElectionConfig,
+        draws=lambda c: (c.n, c.ids or c.n),
         variants=_variants(),
         default_modules=3,
         min_modules=2,

@@ -43,12 +43,13 @@ Examples
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Callable, Hashable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from protocol.automaton import Automaton, Event, Outcomes, Stack, Start, stay
 from protocol.checker.properties import Property, always, eventually, sometimes, stabilises
+from protocol.config import option
 from protocol.controller import LEADER_ORACLE, SIZE_ORACLE
 from protocol.election import Status
 from protocol.layers import Given
@@ -58,6 +59,7 @@ from protocol.plan import Plan
 from protocol.recovery import REQUEST, Advance, Fault, Recovery, RecoveryState
 from protocol.system import View
 from protocol.topology import Topology
+from specs.config import ModelConfig, network_of
 from specs.registry import Built, ModelSpec, SpecError, register
 from specs.toys import ring
 from specs.views import layers
@@ -298,24 +300,23 @@ def recovery_properties(last: int, *, leader: int | None = 0) -> list[Property]:
 
 
 # -- rolltrack check recovery --------------------------------------------------------------------
-def _arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--reading", choices=("paper", "fixed"), default="paper", help="the paper, or every fix"
+@dataclass(frozen=True, kw_only=True)
+class RecoveryConfig(ModelConfig):
+    """``rolltrack check recovery``: hop-counted recovery on a ring (leader and size given)."""
+
+    reading: str = option("paper", "the paper, or every fix", choices=("paper", "fixed"))
+    advance: str | None = option(
+        None,
+        "when the leader starts the next step (default: timer for the paper, settle fixed)",
+        choices=tuple(a.value for a in Advance),
     )
-    parser.add_argument(
-        "--advance",
-        choices=[a.value for a in Advance],
-        help="when the leader starts the next step (default: timer for the paper, settle fixed)",
-    )
-    parser.add_argument("--period", type=int, default=None, metavar="P", help="timer ticks")
-    parser.add_argument("--settle", type=int, default=1, metavar="S", help="settle ticks")
-    parser.add_argument("--retransmit", type=int, metavar="R", help="retransmission ticks")
-    parser.add_argument("--steps", type=int, default=3, metavar="K", help="steps of the table")
-    parser.add_argument("--size", type=int, metavar="N", help="the N every module believes")
-    parser.add_argument("--leaders", default="0", metavar="M,M", help="modules told they lead")
-    parser.add_argument(
-        "--faults", default="", metavar="F,F", help=f"inject faults: {', '.join(FAULTS)}"
-    )
+    period: int | None = option(None, "timer ticks (default nD + 1)", metavar="P")
+    settle: int | None = option(None, "settle ticks (default 1)", metavar="S")
+    retransmit: int | None = option(None, "retransmission ticks (default nD + 1)", metavar="R")
+    steps: int = option(3, "steps of the table", metavar="K")
+    size: int | None = option(None, "the N every module believes", metavar="N")
+    leaders: str = option("0", "modules told they lead", metavar="M,M")
+    faults: str = option("", f"inject faults: {', '.join(FAULTS)}", metavar="F,F")
 
 
 def _ints(text: str, flag: str) -> list[int]:
@@ -325,30 +326,28 @@ def _ints(text: str, flag: str) -> list[int]:
         raise SpecError(f"{flag} takes comma-separated module numbers, got {text!r}") from None
 
 
-def _honoured(args: argparse.Namespace, advance: Advance) -> None:
+def _honoured(args: RecoveryConfig, advance: Advance) -> None:
     """Refuse timers the chosen reading never reads, and sizes beyond any table."""
-    from protocol.commands.guard import cap, given
+    from protocol.commands.guard import cap
 
-    if given(args, "--period") and advance is not Advance.TIMER:
+    if args.period is not None and advance is not Advance.TIMER:
         raise SpecError(f"--period times --advance timer; --advance {advance.value} never reads it")
-    if given(args, "--settle") and advance is not Advance.SETTLE:
+    if args.settle is not None and advance is not Advance.SETTLE:
         raise SpecError(f"--settle is --advance settle's; --advance {advance.value} never reads it")
-    if given(args, "--retransmit") and args.reading != "fixed":
+    if args.retransmit is not None and args.reading != "fixed":
         raise SpecError("--retransmit is one of the fixes: give --reading fixed")
     for flag in ("--period", "--settle", "--retransmit"):
         cap(flag, getattr(args, flag[2:]), high=10_000, why="a timer a module keeps")
-    cap("--size", args.size, low=1, high=2 * args.modules, why="twice the ring is wrong enough")
+    cap("--size", args.size, low=1, high=2 * args.n, why="twice the ring is wrong enough")
 
 
-def _build(args: argparse.Namespace) -> Built:
-    from specs.commands import network_from
-
-    if getattr(args, "topology", None):
+def _build(args: RecoveryConfig) -> Built:
+    if args.topology:
         raise SpecError("recovery runs on a ring of --modules N; it takes no --topology")
-    net = network_from(args, Network())
+    net = network_of(args, Network())
     if net.order.value != "fifo" or net.lossy or net.duplicating or net.capacity is not None:
         raise SpecError("recovery takes --delay D and --faults; --network must be fifo")
-    n = args.modules
+    n = args.n
     if args.steps < 1 or args.steps > 12:
         raise SpecError(f"--steps must be 1..12, got {args.steps}")
     default = Advance.TIMER if args.reading == "paper" else Advance.SETTLE
@@ -360,15 +359,16 @@ def _build(args: argparse.Namespace) -> Built:
     for flag, value in (("--period", period), ("--retransmit", retransmit)):
         if value < 1:
             raise SpecError(f"{flag} must be at least 1, got {value}")
-    if args.settle < 0:
-        raise SpecError(f"--settle must be at least 0, got {args.settle}")
+    settle = 1 if args.settle is None else args.settle
+    if settle < 0:
+        raise SpecError(f"--settle must be at least 0, got {settle}")
     recovery = recovery_automaton(
         n,
         steps=args.steps,
         reading=args.reading,
         advance=advance,
         period=period,
-        settle=args.settle,
+        settle=settle,
         retransmit=retransmit,
     )
     faults = [f.strip() for f in args.faults.split(",") if f.strip()]
@@ -395,7 +395,7 @@ register(
         "recovery",
         "hop-counted recovery of section 4 (leader and size given)",
         _build,
-        _arguments,
+        RecoveryConfig,
         default_modules=3,
         min_modules=2,
         max_modules=6,

@@ -17,7 +17,6 @@ Three models, all of `specs.toys.ring` modules:
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
@@ -31,11 +30,13 @@ from protocol.checker.model import Action
 from protocol.checker.properties import Property, always, eventually, sometimes
 from protocol.checker.reduce import Abstracted, Abstraction, Scheduled
 from protocol.checker.rewards import reward_bounded
+from protocol.config import option
 from protocol.election import Election, ElectionMsg, ElectionState, Rounds, Status
 from protocol.network import Network, Order, Startup
 from protocol.ringsize import RingSize, SizeMsg, SizeState
 from protocol.system import System, View
-from specs.registry import Built, ModelSpec, SpecError, register, require_affordable
+from specs.config import ModelConfig, network_of
+from specs.registry import Built, ModelSpec, SpecError, register
 from specs.toys import ring
 
 __all__ = [
@@ -339,21 +340,19 @@ def _reach(chain: Chain, target: frozenset[int], objective: str) -> Fraction | f
 
 
 # -- registration -------------------------------------------------------------------------------
-def _arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--ids", type=int, default=2, metavar="R", help="ids drawn from 1..R")
-    parser.add_argument(
-        "--quiet", type=int, metavar="Q", help="decide after Q quiet ticks (needs --delay D)"
-    )
+@dataclass(frozen=True, kw_only=True)
+class RingSizeConfig(ModelConfig):
+    """``rolltrack check ringsize``: Itai-Rodeh ring size on a ring of ``modules``."""
+
+    ids: int = option(2, "ids drawn from 1..R", metavar="R")
+    quiet: int | None = option(None, "decide after Q quiet ticks (needs --delay D)", metavar="Q")
 
 
-def _build(args: argparse.Namespace) -> Built:
-    from specs.commands import network_from
-
-    net = network_from(args, Network())
-    n = args.modules
-    if getattr(args, "topology", None):
+def _build(args: RingSizeConfig) -> Built:
+    net = network_of(args, Network())
+    n = args.n
+    if args.topology:
         raise SpecError("ring size runs on a ring of --modules N; it takes no --topology")
-    require_affordable(n, args.ids, args.max_states)
     if args.quiet is None:
         if net.timed or net.lossy or net.duplicating or net.capacity is not None:
             raise SpecError("ring size without --quiet takes --network fifo or unordered only")
@@ -375,7 +374,8 @@ register(
         "ringsize",
         "Itai-Rodeh ring size on the module ring (Monte Carlo, message-terminating)",
         _build,
-        _arguments,
+        RingSizeConfig,
+        draws=lambda c: (c.n, c.ids),
         default_modules=3,
         min_modules=2,
         max_modules=6,

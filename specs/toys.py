@@ -7,7 +7,6 @@ flipping (expected rounds). Each returns a `System` plus its named properties.
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,6 +24,7 @@ from protocol.checker.properties import (
 from protocol.network import Network, Overflow
 from protocol.system import System, View
 from protocol.topology import End, Link, Port, Topology
+from specs.config import ModelConfig
 from specs.registry import Built, ModelSpec, register
 
 __all__ = [
@@ -211,20 +211,20 @@ def agree(view: Any) -> bool:
 
 
 # -- registration ----------------------------------------------------------------------------------
-def _build_token_ring(args: argparse.Namespace) -> Built:
-    system, props = token_ring(args.modules, keep=args.variant == "duplicating")
-    return Built(system, props, f"a token passed round a ring of {args.modules}")
+def _build_token_ring(args: ModelConfig) -> Built:
+    system, props = token_ring(args.n, keep=args.variant == "duplicating")
+    return Built(system, props, f"a token passed round a ring of {args.n}")
 
 
-def _build_mutex(args: argparse.Namespace) -> Built:
+def _build_mutex(args: ModelConfig) -> Built:
     rule = {"naive": "naive", "deferring": "defer"}.get(args.variant or "", "port")
     system, props = mutex(rule)
     return Built(system, props, f"two-module mutual exclusion, rule {rule!r}")
 
 
-def _build_coins(args: argparse.Namespace) -> Built:
-    system, props = coins(args.modules)
-    return Built(system, props, f"{args.modules} coins flipped together until they agree")
+def _build_coins(args: ModelConfig) -> Built:
+    system, props = coins(args.n)
+    return Built(system, props, f"{args.n} coins flipped together until they agree")
 
 
 register(

@@ -150,7 +150,7 @@ def test_running_out_of_memory_anyway_is_exit_3_in_one_line(
     def exhausted(*args: object, **kwargs: object) -> None:
         raise MemoryError
 
-    monkeypatch.setattr("specs.commands.check", exhausted)
+    monkeypatch.setattr("specs.commands.check.check", exhausted)
     code, _, err = run(capsys, "check", "mutex")
     assert code == 3 and err.count("\n") == 1 and "ran out of memory" in err
 
@@ -159,7 +159,7 @@ def test_running_out_of_memory_anyway_is_exit_3_in_one_line(
 def test_an_address_space_limit_stops_the_search_before_a_memory_error() -> None:
     # The run: under `ulimit -v` the search died with a MemoryError traceback.
     script = (  # the limit is set once the libraries are loaded: 100 MB of room for the search
-        "import resource, sys; from sim.cli import main; import specs.loop_cli; "
+        "import resource, sys; from sim.cli import main; import specs.loop_models; "
         "from protocol.guard import _address_space_mb; "
         "room = int((_address_space_mb() + 100) * 2**20); "
         "resource.setrlimit(resource.RLIMIT_AS, (room, room)); "

@@ -55,9 +55,9 @@ class Verdict:
     states: int = 0
 
 
-Checker = Callable[[Topology, argparse.Namespace], Verdict]
-"""A check for ``--check NAME``: it gets a configuration and the parsed arguments (with
-``delay`` and ``params``, a dict of the ``--param KEY=VALUE`` options)."""
+Checker = Callable[[Topology, Mapping[str, str], int | None], Verdict]
+"""A check for ``--check NAME``: it gets a configuration, the ``--param KEY=VALUE`` options
+as a dict of text, and ``--delay`` (None when not given)."""
 
 
 def use_checkers(sub: argparse._SubParsersAction[Any], checkers: Mapping[str, Checker]) -> None:
@@ -187,7 +187,7 @@ def _record(topology: Topology) -> dict[str, Any]:
     return {"text": str(topology), **topology.to_json()}
 
 
-def _checker(args: argparse.Namespace) -> Callable[[Topology, argparse.Namespace], Verdict]:
+def _checker(args: argparse.Namespace) -> Checker:
     checkers: Mapping[str, Checker] = getattr(args, "checkers", {})
     found = checkers.get(args.check)
     if found is None:
@@ -208,7 +208,7 @@ def _write_checked(out: TextIO, stream: Iterator[Topology], args: argparse.Names
     run = _checker(args)
     checked = correct = violations = 0
     for i, topology in enumerate(stream):
-        verdict = run(topology, args)
+        verdict = run(topology, args.params, getattr(args, "delay", None))
         checked += 1
         correct += verdict.correct
         violations += bool(verdict.violations)

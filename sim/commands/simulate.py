@@ -27,6 +27,7 @@ from protocol.checker.properties import Kind, Property
 from protocol.checker.simulate import simulate
 from protocol.checker.trace import Trace, TraceError, render_text
 from protocol.commands.guard import cap, check_outputs, read_text
+from specs.commands.models import add_model_options, build_model
 from specs.registry import Built, SpecError, models
 from specs.traces import replay, trace_json
 
@@ -51,13 +52,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     models_sub.required = True
     for spec in models().values():
         m = models_sub.add_parser(spec.name, help=spec.summary, description=spec.summary)
-        m.add_argument("--modules", "-n", type=int, metavar="N")
-        m.add_argument("--topology", metavar="TEXT", help='a topology such as "0.B-1.F 1.B-2.F"')
-        m.add_argument("--delay", type=int, metavar="D", help="discrete time, deadline D")
-        m.add_argument("--network", default="fifo", metavar="SPEC", help="as for check")
-        if spec.variants:
-            m.add_argument("--variant", choices=spec.variants, help="a known-buggy variant")
-        spec.arguments(m)
+        add_model_options(m, spec)
         m.add_argument("--runs", type=int, default=10, metavar="R", help="walks (default 10)")
         m.add_argument(
             "--length", type=int, default=500, metavar="K", help="steps per walk (default 500)"
@@ -89,9 +84,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _build(args: argparse.Namespace) -> Built:
-    from specs.commands import build_model
-
-    return build_model(args, f"simulate {args.spec.name}")
+    return build_model(args, "simulate")
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -161,6 +154,10 @@ def _file(
         "format": "rolltrack/traces",
         "version": 1,
         "command": list(args.words),
+        "config": {
+            "model": args.spec.name,
+            "options": args.model_config.to_mapping(),
+        },
         "model": args.spec.name,
         "description": built.description,
         "traces": {
@@ -185,21 +182,29 @@ def _replay(args: argparse.Namespace) -> int:
         raise SpecError(f"{args.file}: names no command that built its model")
     if words[0] not in ("check", "simulate"):
         raise SpecError(f"{args.file}: its command is {words[0]!r}, not check or simulate")
-    parser, _ = build_parser()
-    try:
-        original = parser.parse_args(words)
-    except UsageError as err:
-        raise SpecError(f"{args.file}: its command no longer parses ({err})") from None
-    original.given_flags = given_flags(parser_chain(parser, original), words)
-    from specs.commands import build_model
+    stored = data.get("config")
+    if isinstance(stored, dict):  # the run's configuration: rebuilt without the parser
+        from specs.registry import build
+        from specs.run import RunConfig
 
-    built = build_model(original, f"{words[0]} {original.spec.name}")
+        run = RunConfig.from_mapping(stored, where=f"{args.file}: config")
+        model = run.model
+        built = build(run.model, run.options, command=words[0])
+    else:
+        parser, _ = build_parser()
+        try:
+            original = parser.parse_args(words)
+        except UsageError as err:
+            raise SpecError(f"{args.file}: its command no longer parses ({err})") from None
+        original.given_flags = given_flags(parser_chain(parser, original), words)
+        built = build_model(original, words[0])
+        model = original.spec.name
     props = {p.name: p for p in built.properties}
     traces = data.get("traces")
     if not isinstance(traces, dict):
         raise SpecError(f"{args.file}: holds no traces")
     mismatched = 0
-    print(f"model {original.spec.name}: {built.description} ({' '.join(words)})")
+    print(f"model {model}: {built.description} ({' '.join(words)})")
     for name, stored in traces.items():
         trace = replay(built.system, stored)
         prop = props.get(name)

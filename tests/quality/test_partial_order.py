@@ -29,7 +29,8 @@ from protocol.network import Network
 from protocol.system import CRASHED, System
 from protocol.topology import Port, Topology
 from sim.cli import main
-from specs import commands
+from specs.commands import check as check_command
+from specs.commands.models import build_model
 
 MODELS = [
     "token-ring -n 4",
@@ -59,10 +60,9 @@ MODELS = [
 def build(argv: str) -> tuple[System, list[Property]]:
     """The model ``rolltrack check ARGV`` builds, with its safety properties."""
     parser = argparse.ArgumentParser()
-    commands.register(parser.add_subparsers(dest="command"))
+    check_command.register(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["check", *argv.split()])
-    commands._validate(args)
-    built = args.spec.build(args)
+    built = build_model(args)
     return built.system, [p for p in built.properties if not p.kind.liveness]
 
 

@@ -1,7 +1,10 @@
-"""``rolltrack check loop|ac`` and ``rolltrack topologies --check loop|ac``.
+"""The ``loop`` and ``ac`` models (`LoopConfig`, `AcConfig`) and the checks of ``rolltrack
+topologies --check loop|ac`` (`TOPOLOGY_CHECKERS`, handed to the command by `sim.cli`).
 
-Importing this module registers the ``loop`` and ``ac`` models (`specs.registry`) and the
-``loop`` and ``ac`` checks of ``rolltrack topologies`` (`TOPOLOGY_CHECKERS`).
+Importing this module registers the two models (`specs.registry.register`); build them with
+`specs.registry.build` (``build("loop", LoopConfig(modules=6))``), from Python as from the
+command line, so both check the same properties (for a chain that may change, "no false
+loop" is judged once settled, a `stabilises`).
 
 ``rolltrack check loop`` runs the paper's reading by default (``--protocol fixed`` for the
 fixed one, ``--variant`` for a known-buggy one), with oracle connection types (``--ac P`` to
@@ -12,19 +15,20 @@ that make the fixed reading correct (`specs.loop_params.LoopParams.smallest`).
 
 from __future__ import annotations
 
-import argparse
-from collections.abc import Hashable
-from typing import Any
+from collections.abc import Hashable, Mapping
+from dataclasses import dataclass
+from typing import Any, TypeVar
 
 from protocol.checker import check
 from protocol.checker.properties import Property
 from protocol.checker.timing import terminal_values
-from protocol.commands.guard import cap, given
+from protocol.commands.guard import cap
 from protocol.commands.topologies import Checker, Verdict
+from protocol.config import ConfigError, option, options_of
 from protocol.groundtruth import rolling_loops
 from protocol.system import System
 from protocol.topology import Topology
-from specs.commands import MAX_TICKS, network_from, topology_from
+from specs.config import MAX_TICKS, ModelConfig, network_of, topology_of
 from specs.loop import (
     ac_ports,
     ac_properties,
@@ -47,59 +51,68 @@ from specs.loop_params import (
     min_timeout,
 )
 from specs.loop_variants import Bug, buggy_hormone
-from specs.registry import Built, ModelSpec, SpecError, register
+from specs.registry import Built, ModelSpec, SpecError, build, register
+
+C = TypeVar("C", bound=ModelConfig)
 
 __all__ = [
     "TOPOLOGY_CHECKERS",
+    "AcConfig",
+    "LoopConfig",
     "build_ac",
     "build_loop",
     "check_ac_topology",
     "check_loop_topology",
     "loop_params",
+    "topology_config",
 ]
 
 MAX_NUMBERS = 64
 """The largest random range ``--numbers`` (R = 2 already shows every finding)."""
 
 
-def _arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--protocol",
-        choices=[r.value for r in Reading],
-        default=Reading.PAPER.value,
-        help="the paper's reading (default) or the fixed one",
+@dataclass(frozen=True, kw_only=True)
+class LoopConfig(ModelConfig):
+    """``rolltrack check loop``: NOTALOOP loop detection; unset timers at their smallest
+    correct values (`specs.loop_params.LoopParams.smallest`)."""
+
+    protocol: str | None = option(
+        None,
+        "the paper's reading (default) or the fixed one",
+        choices=tuple(r.value for r in Reading),
     )
-    p.add_argument("--period", "-G", type=int, metavar="G", help="hormone period")
-    p.add_argument("--timeout", "-T", type=int, metavar="T", help="notInLoopTimeout")
-    p.add_argument("--numbers", "-R", type=int, default=2, metavar="R", help="random range")
-    p.add_argument("--memory", type=int, default=1, metavar="K", help="numbers remembered")
-    p.add_argument("--changes", type=int, default=2, metavar="K", help="topology changes")
-    p.add_argument(
-        "--anywhere", action="store_true", help="a closed chain may open at any of its links"
+    period: int | None = option(None, "hormone period", short="-G", metavar="G")
+    timeout: int | None = option(None, "notInLoopTimeout", short="-T", metavar="T")
+    numbers: int = option(2, "random range", short="-R", metavar="R")
+    memory: int = option(1, "numbers remembered", metavar="K")
+    changes: int = option(2, "topology changes", metavar="K")
+    anywhere: bool = option(False, "a closed chain may open at any of its links")
+    ac: int | None = option(
+        None, "learn connection types from AC probes every P ticks", metavar="P"
     )
-    p.add_argument(
-        "--ac", type=int, metavar="P", help="learn connection types from AC probes every P ticks"
-    )
-    p.add_argument("--window", "-W", type=int, metavar="W", help="AC's window (default P + D)")
-    p.add_argument("--capacity", type=int, metavar="K", help="channel capacity bound")
+    window: int | None = option(None, "AC's window (default P + D)", short="-W", metavar="W")
+    capacity: int | None = option(None, "channel capacity bound", metavar="K")
 
 
-def _ac_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--period", "-P", type=int, default=1, metavar="P", help="probe period")
-    p.add_argument("--window", "-W", type=int, metavar="W", help="window (default P + D)")
-    p.add_argument("--changes", type=int, default=1, metavar="K", help="link removals")
-    p.add_argument("--oriented", action="store_true", help="probes name their port (the fix)")
+@dataclass(frozen=True, kw_only=True)
+class AcConfig(ModelConfig):
+    """``rolltrack check ac``: Adaptive Communication probes on six ports."""
+
+    period: int = option(1, "probe period", short="-P", metavar="P")
+    window: int | None = option(None, "window (default P + D)", short="-W", metavar="W")
+    changes: int = option(1, "link removals", metavar="K")
+    oriented: bool = option(False, "probes name their port (the fix)")
 
 
-def _delay(args: argparse.Namespace) -> int:
-    net = network_from(args)
+def _delay(args: ModelConfig) -> int:
+    net = network_of(args)
     delay = 1 if net.deadline is None else net.deadline
     if net.lossy or net.duplicating:
         raise SpecError("loop detection is checked on reliable channels (no lossy or dup)")
     return delay
 
 
-def loop_params(args: argparse.Namespace, n: int, delay: int) -> LoopParams:
+def loop_params(args: LoopConfig, n: int, delay: int) -> LoopParams:
     """The parameters of ``args``, unset ones at their smallest correct values."""
     for name in ("period", "timeout", "numbers", "memory"):
         value = getattr(args, name, None)
@@ -108,7 +121,7 @@ def loop_params(args: argparse.Namespace, n: int, delay: int) -> LoopParams:
     cap("--numbers", args.numbers, high=MAX_NUMBERS, why="every draw has that many outcomes")
     for flag in ("--period", "--timeout", "--memory"):
         cap(flag, getattr(args, flag[2:], None), high=MAX_TICKS, why="a counter a module keeps")
-    lag = ac_lag(args.ac, delay) if getattr(args, "ac", None) else 0
+    lag = ac_lag(args.ac, delay) if args.ac else 0
     period = args.period or min_period(n, delay, memory=args.memory, lag=lag)
     timeout = args.timeout or min_timeout(n, delay, period)
     return LoopParams(n, delay, period, timeout, args.numbers, args.memory)
@@ -140,9 +153,9 @@ def _settled(prop: Property) -> Property:
     )
 
 
-def build_loop(args: argparse.Namespace) -> Built:
+def build_loop(args: LoopConfig) -> Built:
     """The ``loop`` model of ``rolltrack check``."""
-    topology = topology_from(args, chain(args.modules))
+    topology = topology_of(args, chain(args.n))
     n, delay = topology.modules, _delay(args)
     if args.changes < 0:
         raise SpecError(f"--changes must be >= 0, got {args.changes}")
@@ -152,12 +165,12 @@ def build_loop(args: argparse.Namespace) -> Built:
         cap(flag, getattr(args, flag[2:], None), high=MAX_TICKS, why="a counter the model keeps")
     if args.ac and args.anywhere:
         raise SpecError("--anywhere is for oracle types; with --ac loops open where they closed")
-    if getattr(args, "window", None) is not None and not args.ac:
+    if args.window is not None and not args.ac:
         raise SpecError("--window is AC's: give --ac P too")
     params = loop_params(args, n, delay)
-    reading = Reading(args.protocol)
-    bug = Bug(args.variant) if getattr(args, "variant", None) else None
-    if bug is not None and given(args, "--protocol"):
+    reading = Reading(args.protocol or Reading.PAPER.value)
+    bug = Bug(args.variant) if args.variant else None
+    if bug is not None and args.protocol is not None:
         raise SpecError(
             f"--variant {bug.value} is a known-buggy change of the fixed reading: "
             "it takes no --protocol"
@@ -173,21 +186,21 @@ def build_loop(args: argparse.Namespace) -> Built:
     props = _properties(topology, changes=args.changes, oriented=oriented)
     where = "oracle types"
     if args.ac:
-        window = getattr(args, "window", None)
+        window = args.window
         where = f"AC probes P={args.ac} W={args.ac + delay if window is None else window}"
     what = f"NOTALOOP hormone, {bug.value if bug else reading.value} reading, {where}"
     return Built(system, props, f"{what}, {topology}, {params}, {args.changes} changes")
 
 
 def _loop_system(
-    args: argparse.Namespace, topology: Topology, h: Any, params: LoopParams, *, oriented: bool
+    args: LoopConfig, topology: Topology, h: Any, params: LoopParams, *, oriented: bool
 ) -> System:
     if args.ac:
         ac = adaptive_communication(
             Reading.FIXED if oriented else Reading.PAPER,
             period=args.ac,
             delay=params.delay,
-            window=getattr(args, "window", None),
+            window=args.window,
         )
         return stack_system(
             topology, ac, h, delay=params.delay, changes=args.changes, capacity=args.capacity
@@ -203,9 +216,9 @@ def _loop_system(
     )
 
 
-def build_ac(args: argparse.Namespace) -> Built:
+def build_ac(args: AcConfig) -> Built:
     """The ``ac`` model of ``rolltrack check``."""
-    topology = topology_from(args, chain(args.modules))
+    topology = topology_of(args, chain(args.n))
     delay = _delay(args)
     if args.period < 1 or (args.window is not None and args.window < 0):
         raise SpecError("AC needs --period >= 1 and --window >= 0")
@@ -223,72 +236,47 @@ def build_ac(args: argparse.Namespace) -> Built:
 
 
 # -- rolltrack topologies --check ------------------------------------------------------------------
-def _namespace(
-    topology: Topology, args: argparse.Namespace, defaults: dict[str, Any]
-) -> argparse.Namespace:
-    """The arguments of ``rolltrack check`` for ``topology``, from ``--param`` and ``--delay``."""
-    values = {"variant": None, **defaults, **_typed(getattr(args, "params", None) or {}, defaults)}
+def topology_config(
+    cls: type[C], topology: Topology, params: Mapping[str, str], delay: int | None
+) -> C:
+    """The configuration of ``cls`` for one configuration of ``rolltrack topologies --check``:
+    ``--param KEY=VALUE`` (text, converted to each field's type) over no topology changes."""
+    fields = options_of(cls)
+    values: dict[str, Any] = {"changes": 0}
+    for key, raw in params.items():
+        if key not in fields or key in _NOT_PARAMS:
+            known = sorted(k for k in fields if k not in _NOT_PARAMS)
+            raise SpecError(f"unknown --param {key!r} (have: {', '.join(known)})")
+        values[key] = _convert(key, raw, fields[key][0])
+    if "variant" in values and "protocol" in values:
+        raise SpecError("--param variant is a buggy change of the fixed reading: no protocol")
     if values.get("changes"):
         raise SpecError(
             "topologies --check gives each configuration's verdict as it stands; "
             "check topology changes with rolltrack check loop|ac --topology TEXT --changes K"
         )
-    values.update(topology=str(topology), modules=topology.modules, network="fifo")
-    values["delay"] = getattr(args, "delay", None)
-    return argparse.Namespace(**values)
+    values.update(topology=str(topology), modules=topology.modules, delay=delay)
+    try:
+        return cls(**values)
+    except ConfigError as err:
+        raise SpecError(f"--param {err}") from None
 
 
-_LOOP_DEFAULTS: dict[str, Any] = {
-    "variant": None,
-    "protocol": "paper",
-    "period": None,
-    "timeout": None,
-    "numbers": 2,
-    "memory": 1,
-    "changes": 0,
-    "anywhere": False,
-    "ac": None,
-    "window": None,
-    "capacity": None,
-}
+_NOT_PARAMS = frozenset({"modules", "topology", "delay", "network"})
+"""Fields ``topologies --check`` sets itself (each configuration, ``--delay``)."""
 
 
-_AC_DEFAULTS: dict[str, Any] = {"period": 1, "window": None, "changes": 0, "oriented": False}
-
-
-_CHOICES: dict[str, tuple[str, ...]] = {
-    "protocol": tuple(r.value for r in Reading),
-    "variant": tuple(b.value for b in Bug),
-}
-"""The values a ``--param`` of text takes."""
-
-
-def _typed(values: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key, raw in values.items():
-        if key not in defaults:
-            raise SpecError(f"unknown --param {key!r} (have: {', '.join(sorted(defaults))})")
-        choices = _CHOICES.get(key)
-        if choices is not None and raw not in choices:
-            raise SpecError(f"--param {key} takes {', '.join(choices)}, got {raw!r}")
-        default = defaults.get(key)
-        out[key] = _convert(key, raw, default)
-    if "variant" in out and "protocol" in out:
-        raise SpecError("--param variant is a buggy change of the fixed reading: no protocol")
-    return out
-
-
-def _convert(key: str, raw: Any, default: Any) -> Any:
-    if not isinstance(raw, str) or isinstance(default, str) or key == "variant":
-        return raw
-    if isinstance(default, bool):
+def _convert(key: str, raw: str, kind: type) -> Any:
+    if kind is bool:
         if raw.lower() not in ("1", "true", "yes", "0", "false", "no"):
             raise SpecError(f"--param {key} needs true or false, got {raw!r}")
         return raw.lower() in ("1", "true", "yes")
-    try:
-        return int(raw)
-    except ValueError:
-        raise SpecError(f"--param {key} needs an integer, got {raw!r}") from None
+    if kind is int:
+        try:
+            return int(raw)
+        except ValueError:
+            raise SpecError(f"--param {key} needs an integer, got {raw!r}") from None
+    return raw
 
 
 def _show(values: tuple[bool, ...]) -> str:
@@ -296,9 +284,11 @@ def _show(values: tuple[bool, ...]) -> str:
     return "in loop: " + (" ".join(members) if members else "none")
 
 
-def check_loop_topology(topology: Topology, args: argparse.Namespace) -> Verdict:
+def check_loop_topology(
+    topology: Topology, params: Mapping[str, str] | None = None, delay: int | None = None
+) -> Verdict:
     """The loop protocol's verdict on one configuration against the ground truth."""
-    built = build_loop(_namespace(topology, args, _LOOP_DEFAULTS))
+    built = build("loop", topology_config(LoopConfig, topology, params or {}, delay))
     result = check(built.system, built.properties)
     found: set[Hashable] = set()
     if result.exploration is not None and result.complete:
@@ -315,9 +305,11 @@ def check_loop_topology(topology: Topology, args: argparse.Namespace) -> Verdict
     )
 
 
-def check_ac_topology(topology: Topology, args: argparse.Namespace) -> Verdict:
+def check_ac_topology(
+    topology: Topology, params: Mapping[str, str] | None = None, delay: int | None = None
+) -> Verdict:
     """AC's verdict on one configuration: the ports it settles to against the links."""
-    built = build_ac(_namespace(topology, args, _AC_DEFAULTS))
+    built = build("ac", topology_config(AcConfig, topology, params or {}, delay))
     result = check(built.system, built.properties)
     system = built.system
     ac = system.automaton
@@ -339,7 +331,7 @@ register(
         "loop",
         "NOTALOOP loop detection (Table 2): oracle or AC types, chains closing, loops opening",
         build_loop,
-        _arguments,
+        LoopConfig,
         variants=tuple(b.value for b in Bug),
         default_modules=4,
         max_modules=12,
@@ -351,7 +343,7 @@ register(
         "ac",
         "Adaptive Communication probes on six ports: connected ports after settling",
         build_ac,
-        _ac_arguments,
+        AcConfig,
         default_modules=3,
         max_modules=5,
         too_big="states grow ~30x a module: 5 modules are ~2 million",

@@ -25,7 +25,7 @@ from protocol.checker.markov import MarkovError
 from protocol.commands.guard import cap, require
 from protocol.election import Rounds
 from protocol.network import NetworkError, Order
-from specs.commands import MAX_DEADLINE, MAX_TICKS
+from specs.config import MAX_DEADLINE, MAX_TICKS
 from specs.registry import MAX_STATES, SpecError, require_affordable
 
 __all__ = ["INPUT_ERRORS", "MAX_STATES", "register"]

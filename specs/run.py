@@ -1,0 +1,83 @@
+"""A run: a model by name, its configuration and the check, saved, shared and re-run.
+
+What ``rolltrack check --config run.toml`` reads and ``--save-config`` writes, and what every
+``--format json`` result records under ``config`` (``rolltrack replay`` rebuilds from it).
+
+Examples
+--------
+>>> run = RunConfig.from_mapping({"model": "loop", "options": {"modules": 3}})
+>>> run.options.modules, run.check.symmetry
+(3, False)
+>>> print(dump_toml(run.to_mapping()), end="")
+model = "loop"
+<BLANKLINE>
+[options]
+modules = 3
+numbers = 2
+memory = 1
+changes = 2
+anywhere = false
+<BLANKLINE>
+[check]
+symmetry = false
+reduction = "none"
+safety_only = false
+>>> RunConfig.from_mapping({"model": "loop", "options": {"modules": "six"}})
+Traceback (most recent call last):
+...
+protocol.config.ConfigError: [options] of loop: modules needs an integer, got 'six'
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any, Self
+
+from protocol.config import ConfigError, dump_toml
+from specs.config import CheckConfig, ModelConfig
+from specs.registry import Built, SpecError, build, get
+
+__all__ = ["RunConfig", "dump_toml"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunConfig:
+    """A model by name with its configuration, and the check: one saved, re-runnable run."""
+
+    model: str
+    options: ModelConfig = field(default_factory=ModelConfig)
+    check: CheckConfig = field(default_factory=CheckConfig)
+
+    @classmethod
+    def from_mapping(cls, data: Any, *, where: str = "run") -> Self:
+        """A run from a parsed file: ``model``, then tables ``[options]`` and ``[check]``."""
+        if not isinstance(data, dict):
+            raise ConfigError(f"{where} must be a table with model, [options], [check]")
+        unknown = sorted(set(data) - {"model", "options", "check"})
+        if unknown:
+            raise ConfigError(f"{where}: unknown key {unknown[0]!r} (keys: model, options, check)")
+        name = data.get("model")
+        if not isinstance(name, str):
+            raise ConfigError(f"{where}: model needs a model's name, got {name!r}")
+        try:
+            spec = get(name)
+        except SpecError as err:
+            raise ConfigError(f"{where}: {err}") from None
+        options = spec.config.from_mapping(data.get("options", {}), where=f"[options] of {name}")
+        check = CheckConfig.from_mapping(data.get("check", {}), where="[check]")
+        return cls(model=name, options=options, check=check)
+
+    def to_mapping(self) -> dict[str, Any]:
+        return {
+            "model": self.model,
+            "options": self.options.to_mapping(),
+            "check": self.check.to_mapping(),
+        }
+
+    def but(self, **changes: Any) -> RunConfig:
+        """This run with some of the model's options changed."""
+        return replace(self, options=replace(self.options, **changes))
+
+    def build(self) -> Built:
+        """The model of this run, with its properties (`specs.registry.build`)."""
+        return build(self.model, self.options, max_states=self.check.max_states)

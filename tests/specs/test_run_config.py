@@ -1,0 +1,148 @@
+"""Typed configurations (issue 16): a run saved, shared and re-run, the same from a file, from
+flags and from Python; every refusal one line naming the field, exit 2."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from protocol.commands.guard import OptionError
+from protocol.config import ConfigError, load_mapping
+from sim.cli import main
+from specs.config import ModelConfig
+from specs.election import ElectionConfig
+from specs.loop_models import LoopConfig
+from specs.registry import SpecError, build
+from specs.run import RunConfig
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_a_saved_run_reruns_to_the_same_table(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    saved = tmp_path / "run.toml"
+    args = ["check", "loop", "-n", "3", "--protocol", "fixed", "--changes", "1", "--symmetry"]
+    code, first, _ = run(capsys, *args, "--save-config", str(saved))
+    assert code == 0
+    assert load_mapping(saved) == {
+        "model": "loop",
+        "options": {
+            "modules": 3,
+            "protocol": "fixed",
+            "numbers": 2,
+            "memory": 1,
+            "changes": 1,
+            "anywhere": False,
+        },
+        "check": {"symmetry": True, "reduction": "none", "safety_only": False},
+    }
+    code, again, _ = run(capsys, "check", "--config", str(saved))
+    strip = [line.split("  ")[0] for line in first.splitlines()]
+    assert code == 0 and [line.split("  ")[0] for line in again.splitlines()] == strip
+
+
+def test_typed_flags_win_over_the_file(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    saved = tmp_path / "run.toml"
+    saved.write_text('model = "token-ring"\n[options]\nmodules = 3\n')
+    code, out, _ = run(capsys, "check", "token-ring", "--config", str(saved), "-n", "5")
+    assert code == 0 and "a ring of 5" in out
+    code, out, _ = run(capsys, "check", "token-ring", "--config", str(saved))
+    assert code == 0 and "a ring of 3" in out
+
+
+@pytest.mark.parametrize(
+    ("text", "says"),
+    [
+        ('model = "loop"\n[options]\nmodulez = 3\n', "unknown field 'modulez'"),
+        ('model = "loop"\n[options]\nmodules = "six"\n', "modules needs an integer, got 'six'"),
+        ('model = "loop"\n[options]\nprotocol = "new"\n', "protocol takes paper, fixed"),
+        ('model = "loop"\n[check]\nmax_states = 0\n', "max_states must be at least 1"),
+        ('model = "nope"\n', "unknown model 'nope'"),
+        ("[options]\nmodules = 3\n", "model needs a model's name"),
+        ('model = "loop"\ncolour = 1\n', "unknown key 'colour'"),
+        ("model = \n", "is not valid TOML"),
+    ],
+)
+def test_a_bad_run_file_is_one_line_and_exit_2(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, text: str, says: str
+) -> None:
+    saved = tmp_path / "run.toml"
+    saved.write_text(text)
+    code, out, err = run(capsys, "check", "--config", str(saved))
+    assert code == 2 and out == "" and err.count("\n") == 1 and says in err, err
+
+
+def test_a_file_of_another_model_is_refused(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    saved = tmp_path / "run.toml"
+    saved.write_text('model = "mutex"\n')
+    code, _, err = run(capsys, "check", "loop", "--config", str(saved))
+    assert code == 2 and "is a run of 'mutex', not of 'loop'" in err
+
+
+def test_check_without_a_model_or_a_file_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(capsys, "check")
+    assert code == 2 and "check needs a MODEL (or --config RUN.toml)" in err
+
+
+def test_a_refused_run_writes_no_configuration(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    saved = tmp_path / "run.toml"
+    code, _, _ = run(capsys, "check", "coins", "--reduction", "por", "--save-config", str(saved))
+    assert code == 2 and not saved.exists()
+
+
+def test_json_results_record_the_configuration_that_rebuilds_them(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    code, out, _ = run(capsys, "check", "mutex", "--variant", "naive", "--format", "json")
+    data = json.loads(out)
+    assert code == 1 and data["config"]["options"] == {"variant": "naive"}
+    again = RunConfig.from_mapping(data["config"]).build()
+    assert again.description.endswith("rule 'naive'")
+    saved = tmp_path / "trace.json"
+    saved.write_text(out)
+    code, out, _ = run(capsys, "replay", str(saved))
+    assert code == 0 and "replayed: reproduced" in out
+
+
+def test_the_python_api_refuses_what_the_command_line_refuses() -> None:
+    with pytest.raises(ConfigError, match="delay must be at most 64"):
+        LoopConfig(delay=65)
+    with pytest.raises(SpecError, match="loop has no variant 'x'"):
+        build("loop", LoopConfig(variant="x"))
+    with pytest.raises(SpecError, match=r"takes a LoopConfig, not an? ElectionConfig"):
+        build("loop", ElectionConfig())
+    with pytest.raises(SpecError, match="election model takes --network fifo or unordered"):
+        build("election", ElectionConfig(modules=3, delay=1))
+    with pytest.raises(OptionError, match="--modules must be at most 2"):
+        build("mutex", build_config("mutex", modules=3))
+    with pytest.raises(SpecError, match="ring size runs on a ring of --modules N"):
+        build("ringsize", build_config("ringsize", topology="0.B-1.F 1.B-2.F 2.B-0.F"))
+    with pytest.raises(SpecError, match="first draws"):
+        build("election", ElectionConfig(modules=6, ids=30), max_states=10)
+
+
+def build_config(name: str, **fields: object) -> ModelConfig:
+    from specs.registry import get
+
+    return get(name).config.from_mapping(fields)
+
+
+def test_every_model_configuration_round_trips_through_its_mapping() -> None:
+    from specs.registry import models
+
+    for name, spec in models().items():
+        config = spec.config(modules=spec.default_modules)
+        assert spec.config.from_mapping(config.to_mapping()) == config, name
+        run_ = RunConfig(model=name, options=config)
+        assert RunConfig.from_mapping(run_.to_mapping()) == run_, name
