@@ -9,6 +9,7 @@ all run these same objects (`docs/api.md` shows how to write and check a new one
 ``topology``              modules, ports and links; `Topology` and its text form
 ``network``               channels: order, capacity, loss, duplication, deadlines
 ``system``                `System`: one automaton on every module of a topology (the model)
+``wiring``                a `System`'s channels, routes and state layout (`Wiring`, `Layout`)
 ``ac``                    AC probes and connection types
 ``hormone``               NOTALOOP hormone loop detection (Table 2)
 ``ringsize``              Itai-Rodeh ring size

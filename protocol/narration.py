@@ -1,81 +1,46 @@
-"""Reading a `System`'s states for people and analyses: descriptions, effects, footprints.
+"""Reading a `System`'s states for people: descriptions of actions and states, and effects.
 
 Nothing here changes a state. `describe_action` and `describe_state` are the text of traces;
-`explain` recovers the effects (sends, notes) a step produced, for message sequence charts;
-`footprint` says what an action reads and writes, the door for partial-order reduction.
+`explain` recovers the effects (sends, notes) a step produced, for message sequence charts.
+What an action reads and writes, for partial-order reduction, is `protocol.checker.footprints`.
+Each function takes what it reads of a system (`Narrated`), not the system class.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import Any, Protocol
 
 from protocol.automaton import Effect
 from protocol.checker.model import Action, Key
+from protocol.interning import LocalSteps
 from protocol.slots import COMMAND, NOT_STARTED_ID, RECEIVE, SENSE, START, TICK
+from protocol.view import View
+from protocol.wiring import Wired
 
-if TYPE_CHECKING:
-    from protocol.system import System
-
-__all__ = ["Footprint", "describe_action", "describe_state", "explain", "footprint"]
-
-
-class Footprint(NamedTuple):
-    """Modules whose state an action reads or writes, channels whose head it takes, and
-    channels it may append to."""
-
-    modules: frozenset[int]
-    heads: frozenset[int]
-    tails: frozenset[int]
-
-    def independent_of(self, other: Footprint) -> bool:
-        """True when the two actions touch disjoint modules and channel ends, so they commute.
-
-        Taking the head of a channel and appending to its tail commute (the channel is not
-        empty when a delivery is enabled) unless the channel has a capacity bound, which this
-        test does not see: a reduction must add that check.
-        """
-        return not (
-            self.modules & other.modules or self.heads & other.heads or self.tails & other.tails
-        )
+__all__ = ["Narrated", "describe_action", "describe_state", "explain"]
 
 
-def footprint(system: System, key: Key, action: Action) -> Footprint:
-    """What ``action`` in ``key`` reads and writes: the door for partial-order reduction.
+class Narrated(Wired, Protocol):
+    """What narration reads of a system (every `protocol.system.System` offers it)."""
 
-    A delivery touches one module's state, the head of one channel and the tails of the
-    channels that module may send on; an untimed tick, start, restart or sensor reading
-    touches one module and those tails; a global tick, a broadcast command or a topology
-    change touches everything.
-    """
-    kind, a, _ = action
-    every = Footprint(
-        frozenset(range(system.n)),
-        frozenset(range(system.channels)),
-        frozenset(range(system.channels)),
-    )
-    if kind in ("deliver", "drop", "dup"):
-        if kind != "deliver":
-            return Footprint(
-                frozenset(), frozenset({a}), frozenset({a}) if kind == "dup" else frozenset()
-            )
-        m = system._dst[a].module
-        return Footprint(frozenset({m}), frozenset({a}), _tails(system, m))
-    if kind in ("tick", "start", "restart", "crash", "sense", "command") and a >= 0:
-        return Footprint(frozenset({a}), frozenset(), _tails(system, a))
-    return every
+    @property
+    def steps(self) -> LocalSteps:
+        """The interned tables and memoised local steps."""
+
+    def decode(self, key: Key) -> list[int]:
+        """The state vector of a key."""
+
+    def view(self, key: Key) -> View:
+        """What properties see of a state."""
 
 
-def _tails(system: System, module: int) -> frozenset[int]:
-    return frozenset(ch for (m, _), chans in system._out.items() if m == module for _, ch in chans)
-
-
-def describe_action(system: System, key: Key, action: Action) -> str:
+def describe_action(system: Narrated, key: Key, action: Action) -> str:
     kind, a, b = action
     if kind in ("deliver", "drop", "dup"):
         msg = system.view(key).channel(a)[b]
-        return f"{kind} {msg!r} {system._src[a]} -> {system._dst[a]}"
+        return f"{kind} {msg!r} {system.wiring.src[a]} -> {system.wiring.dst[a]}"
     if kind in ("attach", "detach"):
-        return f"{kind} {system.links[a]}"
+        return f"{kind} {system.wiring.links[a]}"
     if kind == "sense":
         return f"module {a} senses {system.environment.readings[b]!r}"
     if kind == "command":
@@ -85,23 +50,23 @@ def describe_action(system: System, key: Key, action: Action) -> str:
     return f"{kind}" + (f" module {a}" if a >= 0 else "")
 
 
-def describe_state(system: System, key: Key) -> str:
+def describe_state(system: Narrated, key: Key) -> str:
     view = system.view(key)
     parts = [f"{m}: {_describe_module(system, view.vec[m])}" for m in range(system.n)]
     flight = [
-        f"{system._src[ch]}->{system._dst[ch]} {list(view.channel(ch))}"
+        f"{system.wiring.src[ch]}->{system.wiring.dst[ch]} {list(view.channel(ch))}"
         for ch in range(system.channels)
         if view.vec[system.n + ch]
     ]
     return "; ".join(parts) + (" | in flight: " + ", ".join(flight) if flight else "")
 
 
-def _describe_module(system: System, sid: int) -> str:
-    value = system.states.values[sid]
+def _describe_module(system: Narrated, sid: int) -> str:
+    value = system.steps.states.values[sid]
     return repr(value) if sid <= NOT_STARTED_ID else system.automaton.describe(value)
 
 
-def explain(system: System, key: Key, action: Action, next_key: Key) -> list[tuple[int, Effect]]:
+def explain(system: Narrated, key: Key, action: Action, next_key: Key) -> list[tuple[int, Effect]]:
     """The effects (sends, notes, actuations) each module produced in this step, in order.
 
     Found by re-running the automaton on the events the action delivered and choosing the
@@ -113,15 +78,15 @@ def explain(system: System, key: Key, action: Action, next_key: Key) -> list[tup
     kind, a, b = action
     events: list[tuple[int, int, Any]] = []
     if kind == "deliver":
-        dst = system._dst[a]
-        entry = system.contents.values[before[system.n + a]][b]
+        dst = system.wiring.dst[a]
+        entry = system.steps.contents.values[before[system.n + a]][b]
         mid = entry[0] if system.network.timed else entry
         if before[dst.module] == NOT_STARTED_ID:
             events.append((dst.module, START, None))
         events.append((dst.module, RECEIVE, (int(dst.port), mid)))
     elif kind == "tick":
         live = [m for m in range(system.n) if before[m] > NOT_STARTED_ID]
-        sensed = None if system._sensor is None else before[system._sensor]
+        sensed = system.layout.sensed(before)
         events += [(m, TICK, sensed) for m in ([a] if a >= 0 else live)]
     elif kind in ("start", "restart"):
         events.append((a, START, None))
@@ -133,8 +98,8 @@ def explain(system: System, key: Key, action: Action, next_key: Key) -> list[tup
     out: list[tuple[int, Effect]] = []
     current = list(before)
     for m, ev, arg in events:
-        sid = system._initial_id if ev == START else current[m]
-        outs = system._step(sid, ev, arg)
+        sid = system.steps.initial_id if ev == START else current[m]
+        outs = system.steps.step(sid, ev, arg)
         last = [e for e in events if e[0] == m][-1] == (m, ev, arg)
         pick = next((o for o in outs if not last or o.state == after[m]), outs[0])
         current[m] = pick.state

@@ -35,15 +35,14 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Any
 
+from protocol.checker.footprints import Vocabulary, everything, send_tokens, system_vocabulary
 from protocol.checker.model import OVERFLOW, Action, ActionKind, Branches, Key, Successors
-from protocol.checker.por import Vocabulary, everything, send_tokens, system_vocabulary
 from protocol.controller import LEADER_ORACLE, SIZE_ORACLE, TYPE_ORACLE, ControllerConfig
 from protocol.controller import Source as LayerSource
 from protocol.election import Status
 from protocol.groundtruth import rolling_loops
 from protocol.network import Environment
 from protocol.orientation import Orientation, Side
-from protocol.slots import START
 from protocol.system import System
 from protocol.topology import Topology
 from protocol.view import View
@@ -292,12 +291,12 @@ class WorldSystem(System):
                 continue
             if vec[w + _LOSSES]:
                 lost = vec.copy()
-                lost[n + ch] = self._pop(cid, 0)[1]
+                lost[n + ch] = self.steps.pop(cid, 0)[1]
                 lost[w + _LOSSES] -= 1
                 out.append((Action("lose", ch), [(_ONE, self._settle(self.encode(lost)))]))
             if vec[w + _DUPLICATES]:
                 head = self.contents.values[cid][0]
-                pushed = self._push_one(cid, head[0] if timed else head)
+                pushed = self.steps.push(cid, head[0] if timed else head)
                 copied = vec.copy()
                 copied[w + _DUPLICATES] -= 1
                 copied[n + ch] = pushed
@@ -308,7 +307,7 @@ class WorldSystem(System):
                 budget = vec.copy()
                 budget[w + _REBOOTS] -= 1
                 started: dict[Key, Fraction] = {}
-                for p, branch in self._apply(_ONE, budget, m, START, None, fresh=True):
+                for p, branch in self.start_afresh(_ONE, budget, m):
                     k = OVERFLOW if branch is None else self.encode(branch)
                     started[k] = started.get(k, Fraction(0)) + p
                 rebooted = [(p, k) for k, p in started.items()]
@@ -361,7 +360,7 @@ class WorldSystem(System):
 
     def _values(self, vec: list[int]) -> tuple[tuple[Hashable, ...], ...]:
         """Every module's oracle values in the topology of ``vec`` (memoised on the links)."""
-        mask = self._mask(vec)
+        mask = self.layout.mask(vec)
         found = self._truth.get(mask)
         if found is None:
             topology = self.topology_of(mask)

@@ -5,7 +5,8 @@ to module 1 and ticking module 3 reach the same state in either order. Exploring
 suffices for safety when the choice is made with the standard conditions, checked here:
 
 - **C0, non-emptiness.** A state with an enabled action gets a non-empty ample set.
-- **C1, dependency closure** (Valmari's strong stubborn sets). Each transition of the model
+- **C1, dependency closure** (Valmari's strong stubborn sets; the vocabulary below is
+  `protocol.checker.footprints`, re-exported here). Each transition of the model
   (`transition_of`: a delivery on a channel, a module's tick, a crash...) has a *footprint*
   (`Footprint`: the tokens it reads and writes: a module's state ``("m", i)``, the head
   ``("h", c)`` or the tail ``("t", c)`` of a channel, the link mask, an environment budget,
@@ -81,12 +82,22 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable, Hashable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from protocol.checker.footprints import (
+    Footprint,
+    Token,
+    Transition,
+    Vocabulary,
+    everything,
+    send_tokens,
+    system_vocabulary,
+    transition_of,
+)
 from protocol.checker.model import OVERFLOW, Action, ActionKind, Branches, Key, Successors
 from protocol.checker.properties import Kind, Property
-from protocol.network import Overflow, Startup
+from protocol.network import Overflow
 from protocol.slots import EMPTY
 
 if TYPE_CHECKING:
@@ -99,160 +110,15 @@ __all__ = [
     "Token",
     "Transition",
     "Vocabulary",
+    "everything",
+    "send_tokens",
     "system_vocabulary",
     "transition_of",
 ]
 
-Token = tuple[str, int]
-"""A piece of a global state: ``("m", module)``, ``("h", channel)`` (its head), ``("t",
-channel)`` (its tail), ``("mask", 0)`` (present links), ``("b", i)`` (a budget), ``("w", i)``
-(a world slot)."""
-
-Transition = tuple[str, int]
-"""An action without its message index or reading: ``(kind, channel or module or -1)``."""
-
 
 class ReductionError(ValueError):
     """The reduction cannot be applied soundly to this model or these properties."""
-
-
-@dataclass(frozen=True)
-class Footprint:
-    """What a transition reads and writes (a superset, over every state where it is taken)."""
-
-    reads: frozenset[Token] = frozenset()
-    writes: frozenset[Token] = frozenset()
-
-    def dependent(self, other: Footprint) -> bool:
-        """One writes what the other reads or writes (else they commute and never disable
-        each other)."""
-        return bool(self.writes & (other.reads | other.writes) or other.writes & self.reads)
-
-
-@dataclass
-class Vocabulary:
-    """Every transition of a model: its footprint, and its guard (tokens whose writers may
-    enable it when disabled). A guard of ``None`` is computed in the state (`PartialOrder`:
-    the global tick of discrete time, enabled once every overdue message is delivered)."""
-
-    footprints: dict[Transition, Footprint] = field(default_factory=dict)
-    guards: dict[Transition, frozenset[Token] | None] = field(default_factory=dict)
-
-    def add(
-        self,
-        t: Transition,
-        reads: frozenset[Token],
-        writes: frozenset[Token],
-        guard: frozenset[Token] | None,
-    ) -> None:
-        # What may *disable* a transition is in its footprint (a delivery is disabled only by
-        # taking the channel's head, which it writes itself); the guard is what may enable it.
-        self.footprints[t] = Footprint(reads, writes)
-        self.guards[t] = guard
-
-
-def transition_of(action: Action) -> Transition:
-    """The transition an action belongs to (deliveries of one channel form one transition)."""
-    return (action.kind, action.a)
-
-
-def _set(*tokens: Token) -> frozenset[Token]:
-    return frozenset(tokens)
-
-
-def send_tokens(system: System, m: int) -> frozenset[Token]:
-    """What module ``m`` may write when it sends: the tails of the channels out of the ports
-    its automaton declares (`Automaton.sends_on`), heads too when capacity is bounded."""
-    declared = system.automaton.sends_on
-    bounded = system.network.capacity is not None
-    out: set[Token] = set()
-    for (module, port), chans in system._out.items():
-        if module == m and (declared is None or any(int(p) == port for p in declared)):
-            for _, c in chans:
-                out |= {("h", c), ("t", c)} if bounded else {("t", c)}
-    return frozenset(out)
-
-
-def system_vocabulary(system: System) -> Vocabulary:
-    """The transitions of a plain `protocol.system.System` with their footprints.
-
-    Static: a footprint covers every state in which the transition may be taken. Topology
-    changes (attach, detach) and broadcast commands touch everything.
-    """
-    n, net, env = system.n, system.network, system.environment
-    bounded = net.capacity is not None
-    dynamic = not system._static
-    every = frozenset(
-        [("m", m) for m in range(n)]
-        + [(x, c) for c in range(system.channels) for x in ("h", "t")]
-        + [("mask", 0)]
-        + [("b", i) for i in range(4)]
-        + [("w", i) for i in range(len(system.world_initial))]
-    )
-
-    def pop(c: int) -> frozenset[Token]:
-        return _set(("h", c), ("t", c)) if bounded else _set(("h", c))
-
-    def sends(m: int) -> frozenset[Token]:
-        return send_tokens(system, m)
-
-    links = _set(("mask", 0)) if dynamic else frozenset()
-    sensed = (
-        frozenset() if system._sensor is None else _set(("w", system._sensor - system.world_slot))
-    )
-    vocab = Vocabulary()
-    for c in range(system.channels):
-        m = system._dst[c].module
-        vocab.add(
-            (ActionKind.DELIVER, c), links, _set(("m", m)) | pop(c) | sends(m), _set(("t", c))
-        )
-        if net.lossy:
-            vocab.add((ActionKind.DROP, c), frozenset(), pop(c), _set(("t", c)))
-        if net.duplicating:
-            vocab.add((ActionKind.DUP, c), frozenset(), _set(("h", c), ("t", c)), _set(("h", c)))
-    if system.ticks and not net.timed:
-        for m in range(n):
-            vocab.add(
-                (ActionKind.TICK, m), links | sensed, _set(("m", m)) | sends(m), _set(("m", m))
-            )
-    elif system.ticks:
-        vocab.add((ActionKind.TICK, -1), every, every, None)
-    # Only transitions that can occur: a disabled one in a stubborn set adds its enablers.
-    for m in range(n) if system.startup is Startup.INTERLEAVED else ():
-        vocab.add((ActionKind.START, m), links, _set(("m", m)) | sends(m), _set(("m", m)))
-    if env.quiet:
-        return vocab
-    for i in system._attachable:
-        vocab.add((ActionKind.ATTACH, i), every, every, _set(("mask", 0), ("b", 0)))
-    for i in system._detachable:
-        vocab.add((ActionKind.DETACH, i), every, every, _set(("mask", 0), ("b", 0)))
-    for m in env.crash:
-        mine = _set(("m", m), ("b", 1))
-        vocab.add((ActionKind.CRASH, m), frozenset(), mine, mine)
-    for m in range(n) if env.restarts else ():
-        vocab.add(
-            (ActionKind.RESTART, m), _set(("mask", 0)), _set(("m", m)) | sends(m), _set(("m", m))
-        )
-    for m in range(n) if env.readings else ():
-        mine = _set(("m", m), ("b", 2))
-        vocab.add((ActionKind.SENSE, m), links, mine | sends(m), mine)
-    if env.commands and env.broadcast:
-        vocab.add((ActionKind.COMMAND, -1), every, every, _set(("b", 3)))
-    for m in range(n) if env.commands and not env.broadcast else ():
-        mine = _set(("m", m), ("b", 3))
-        vocab.add((ActionKind.COMMAND, m), links, mine | sends(m), mine)
-    return vocab
-
-
-def everything(vocab: Vocabulary) -> Vocabulary:
-    """The same transitions, each reading and writing every token (no two independent)."""
-    tokens: frozenset[Token] = frozenset()
-    for f in vocab.footprints.values():
-        tokens |= f.reads | f.writes
-    out = Vocabulary()
-    for t in vocab.footprints:
-        out.add(t, tokens, tokens, tokens)
-    return out
 
 
 @dataclass
@@ -285,7 +151,7 @@ class PartialOrder:
         if not isinstance(system, System):
             raise ReductionError("partial-order reduction needs a System model")
         owner = next(c for c in type(system).__mro__ if "successors" in c.__dict__)
-        if "por_vocabulary" not in owner.__dict__:
+        if not system.has_plain_successors() and "por_vocabulary" not in owner.__dict__:
             raise ReductionError(
                 f"{owner.__name__} changes the successors of a System but declares no "
                 "footprints (por_vocabulary): partial-order reduction would be unsound"
@@ -302,7 +168,7 @@ class PartialOrder:
 
         self.mode = (
             "plain"
-            if system._plain()
+            if system.has_plain_successors()
             else "abstracted"
             if type(system).successors is Abstracted.successors
             else "successors"
@@ -370,7 +236,7 @@ class PartialOrder:
             full = dict(listed)
             enabled = [a for a, _ in listed]
         else:
-            enabled = system._plain_actions(vec)
+            enabled = system.plain_actions(vec)
         groups: dict[int, list[Action]] = {}
         unknown = False
         for a in enabled:
@@ -391,7 +257,7 @@ class PartialOrder:
                 succ: list[tuple[Action, Branches]] = []
                 for t in cand:
                     for a in groups[t]:
-                        raw = full[a] if full is not None else system._plain_next(vec, a)
+                        raw = full[a] if full is not None else system.plain_next(vec, a)
                         if self.visible(vec, a, raw):
                             break
                         succ.append((a, raw))
@@ -400,7 +266,7 @@ class PartialOrder:
                     break
                 else:
                     if self.mode == "abstracted":
-                        succ = [(a, system._represent_all(b)) for a, b in succ]
+                        succ = [(a, system.represent_all(b)) for a, b in succ]
                     if admissible is None or admissible(succ):
                         self.stats.reduced += 1
                         return succ, True
@@ -416,7 +282,7 @@ class PartialOrder:
         s = self.system
         for c in range(s.channels):
             cid = vec[s.n + c]
-            if cid != EMPTY and s._age(cid) < 0:
+            if cid != EMPTY and s.steps.aged(cid) < 0:
                 return c
         return -1
 
@@ -451,7 +317,7 @@ class PartialOrder:
     def visible(self, vec: list[int], action: Action, branches: Branches) -> bool:
         """Whether an outcome of ``action`` changes what a property reads, or overflows."""
         s = self.system
-        n, mask_slot, budget_slot = s.n, s._mask_slot, s._budget_slot
+        n, mask_slot, budget_slot = s.n, s.layout.mask_slot, s.layout.budget_slot
         for _, k in branches:
             if k == OVERFLOW:
                 return True

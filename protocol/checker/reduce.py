@@ -38,8 +38,8 @@ from collections.abc import Callable, Hashable
 from fractions import Fraction
 from typing import Any
 
+from protocol.checker.footprints import Vocabulary, system_vocabulary
 from protocol.checker.model import OVERFLOW, Action, Branches, Key, Model, Successors
-from protocol.checker.por import Vocabulary, system_vocabulary
 from protocol.system import System
 
 __all__ = ["Abstracted", "Abstraction", "Scheduled", "first_action"]
@@ -71,7 +71,8 @@ class Abstracted(System):
             self._images[key] = found
         return found
 
-    def _represent_all(self, branches: Branches) -> Branches:
+    def represent_all(self, branches: Branches) -> Branches:
+        """``branches`` with every key replaced by its representative (equal ones merged)."""
         if len(branches) == 1:
             p, key = branches[0]
             return [(p, self.represent(key))]
@@ -83,10 +84,10 @@ class Abstracted(System):
         return [(p, k) for k, p in merged.items()]
 
     def initial(self) -> Branches:
-        return self._represent_all(super().initial())
+        return self.represent_all(super().initial())
 
     def successors(self, key: Key) -> Successors:
-        return [(a, self._represent_all(b)) for a, b in super().successors(key)]
+        return [(a, self.represent_all(b)) for a, b in super().successors(key)]
 
     def raw_successors(self, key: Key) -> Successors:
         """The successors before abstraction (for rewards measured on real states)."""
@@ -102,7 +103,7 @@ class Abstracted(System):
         if self.sampler is not None:
             return None
         out: list[Key] = []
-        for keys in self._keys_by_action(self.decode(key)):
+        for keys in self.keys_by_action(self.decode(key)):
             if len(keys) == 1:
                 out.append(self.represent(keys[0]))
             else:
@@ -111,11 +112,11 @@ class Abstracted(System):
 
     def actions(self, key: Key) -> list[Action]:
         """The actions enabled in the representative ``key`` (those of `System`)."""
-        return self._plain_actions(self.decode(key))
+        return self.plain_actions(self.decode(key))
 
     def next(self, key: Key, action: Action) -> Branches:
         """One action's distribution, every next key replaced by its representative."""
-        return self._represent_all(self._plain_next(self.decode(key), action))
+        return self.represent_all(self.plain_next(self.decode(key), action))
 
 
 class _Wrapper:

@@ -103,7 +103,7 @@ class Symmetry:
         self._links = [self._link_map(p) for p in perms]
         self._keep_initial_invariant(explicit=group is not None)
         self._getters = (
-            [operator.itemgetter(*src) for src in self._slots] if system._static else None
+            [operator.itemgetter(*src) for src in self._slots] if system.wiring.static else None
         )
 
     def _keep_initial_invariant(self, *, explicit: bool) -> None:
@@ -149,12 +149,12 @@ class Symmetry:
         out = [vec[i] for i in src]
         s = self.system
         if len(self._links[g]) > 0:
-            mask = s._mask(vec)
+            mask = s.layout.mask(vec)
             image = 0
             for lk_index, (target, _) in enumerate(self._links[g]):
                 if mask >> lk_index & 1:
                     image |= 1 << target
-            s._set_mask(out, image)
+            s.layout.set_mask(out, image)
         return out
 
     def apply(self, key: Key, g: int) -> Key:

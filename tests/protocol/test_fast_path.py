@@ -47,7 +47,7 @@ def test_next_keys_are_the_keys_of_successors(argv: str) -> None:
             fast += 1
             assert found == _keys(system, key)
     # A subclass with its own successors (the loop's oracle) takes the full path.
-    offered = system._plain() or type(system).successors is Abstracted.successors
+    offered = system.has_plain_successors() or type(system).successors is Abstracted.successors
     assert fast == (len([k for k in exp.graph.keys if k != OVERFLOW]) if offered else 0)
 
 

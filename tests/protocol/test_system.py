@@ -26,6 +26,7 @@ from protocol.automaton import (
     uniform,
 )
 from protocol.checker import always, check, explore, sometimes
+from protocol.checker.footprints import transition_of
 from protocol.network import Environment, Network, NetworkError, Order, Overflow, Startup
 from protocol.system import CRASHED, System, View
 from protocol.topology import Link, Port, Topology
@@ -275,16 +276,18 @@ def test_timed_dice_on_two_modules_branch_into_four_equally_likely_outcomes() ->
     assert sorted(p for p, _ in tick) == [Fraction(1, 4)] * 4
 
 
-def test_actions_with_disjoint_footprints_commute() -> None:
+def test_actions_with_independent_footprints_commute() -> None:
     # Four modules in a ring, each starting with a message in flight to its BACK neighbour.
     system = System(Topology.parse("0.B-1.F 1.B-2.F 2.B-3.F 3.B-0.F"), Talker(("a",)), ticks=False)
     (start,) = system.initial()
     key = start[1]
     actions = dict(system.successors(key))
+    footprints = system.por_vocabulary().footprints
     checked = 0
     for a, branches_a in actions.items():
         for b in actions:
-            if a == b or not system.footprint(key, a).independent_of(system.footprint(key, b)):
+            fa, fb = footprints[transition_of(a)], footprints[transition_of(b)]
+            if a == b or fa.dependent(fb):
                 continue
             after_a = branches_a[0][1]
             after_b = dict(system.successors(key))[b][0][1]
