@@ -16,8 +16,10 @@ The paper's hardware rolled 0.35 m/s with 6 modules (Section 7.1).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from sim.gaits import GAITS
-from sim.scenarios.roll import Result, run
+from sim.scenarios.roll import Result, RollConfig, run
 
 SIZES = (6, 8, 10)
 SPEED_SECONDS = 20.0
@@ -25,11 +27,13 @@ TIMING_SECONDS = 5.0
 REPEATS = 3
 
 
-def _best_rtf(first: Result | None, **options: object) -> float:
+def _best_rtf(first: Result | None, config: RollConfig) -> float:
+    """The best real-time factor of ``first`` and runs of ``config`` for `TIMING_SECONDS`."""
+    timing = replace(config, seconds=TIMING_SECONDS)
     runs = [first] if first is not None else []
     while len(runs) < REPEATS:
-        runs.append(run(seconds=TIMING_SECONDS, **options))  # type: ignore[arg-type]
-    return max(r.real_time_factor for r in runs if r is not None)
+        runs.append(run(timing))
+    return max(r.real_time_factor for r in runs)
 
 
 def main() -> None:
@@ -41,14 +45,14 @@ def main() -> None:
     )
     print(header)
     for n in SIZES:
-        baseline = _best_rtf(None, modules=n, controller=False)
+        baseline = _best_rtf(None, RollConfig(modules=n, controller=False))
         print(
             f"{n:>3} {'hold':<16} {'':>9} {'':>11} {'':>9} {'':>8} {'':>8} {'':>11} "
             f"{'':>7} {baseline:>6.1f}"
         )
         for gait in GAITS:
-            speed = run(modules=n, seconds=SPEED_SECONDS, gait=gait)
-            rtf = _best_rtf(speed, modules=n, gait=gait)
+            speed = run(RollConfig(modules=n, seconds=SPEED_SECONDS, gait=gait))
+            rtf = _best_rtf(speed, RollConfig(modules=n, gait=gait))
             print(
                 f"{n:>3} {gait:<16} {speed.mean_speed:>9.3f} {speed.steady_speed:>11.3f} "
                 f"{speed.slip_speed:>9.3f} {speed.heading_drift:>8.2f} "

@@ -1,6 +1,9 @@
 """``rolltrack sim roll``: run the rolling scenario in pybullet and report what it measured.
 
 pybullet is imported only when the subcommand runs, so ``rolltrack topologies`` never loads it.
+For the same reason the flags of ``sim roll`` declare no defaults: an option not typed is left
+out of the `sim.scenarios.roll.RollConfig` the command builds (`roll_options`), which takes
+its own defaults, defined once there.
 """
 
 from __future__ import annotations
@@ -10,13 +13,16 @@ import json
 import os
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from sim.commands.program import ProgramCommandError, register_program_scenarios
 from sim.commands.snake import register_snake
 from sim.commands.turn import register_turn
 
-__all__ = ["INPUT_ERRORS", "SimError", "register"]
+if TYPE_CHECKING:
+    from sim.scenarios.roll import RollConfig, RollOutputs
+
+__all__ = ["INPUT_ERRORS", "ROLL_FLAGS", "SimError", "register", "roll_options"]
 
 
 class SimError(ValueError):
@@ -24,6 +30,18 @@ class SimError(ValueError):
 
 
 INPUT_ERRORS: tuple[type[Exception], ...] = (SimError, ProgramCommandError)
+
+ROLL_FLAGS: dict[str, str] = {
+    "modules": "modules",
+    "seconds": "seconds",
+    "seed": "seed",
+    "theta": "theta",
+    "noise": "noise_std",
+    "gait": "gait",
+    "push": "push",
+}
+"""Each ``sim roll`` option of the run (its argparse ``dest``) and the `RollConfig` field it
+sets; each defaults to ``None``, not given."""
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -36,29 +54,23 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="A closed loop of N SuperBot modules rolls by the reactive gait, each module "
         "reading only its own accelerometer; prints distance, speed, drift and real-time factor.",
     )
-    roll.add_argument("--modules", "-n", type=int, default=6, metavar="N", help="even, >= 6")
-    roll.add_argument("--seconds", type=float, default=20.0, metavar="S", help="simulated time")
-    roll.add_argument("--seed", type=int, default=0, metavar="K", help="noise and sampling seed")
+    roll.add_argument("--modules", "-n", type=int, metavar="N", help="even, >= 6")
+    roll.add_argument("--seconds", type=float, metavar="S", help="simulated time")
+    roll.add_argument("--seed", type=int, metavar="K", help="noise and sampling seed")
     roll.add_argument(
         "--theta",
         type=float,
-        default=None,
         metavar="DEG",
         help="tip angle θ of Eqs 2-3 (default: 30 below the regular polygon's)",
     )
-    roll.add_argument(
-        "--noise", type=float, default=0.0, metavar="SD", help="accelerometer noise, m/s^2"
-    )
+    roll.add_argument("--noise", type=float, metavar="SD", help="accelerometer noise, m/s^2")
     roll.add_argument(
         "--gait",
-        default=None,
         metavar="NAME",
         help="reading of the index rule: corner (default), left-on-side (literal), "
         "leading-on-side, nearest",
     )
-    roll.add_argument(
-        "--push", type=float, default=0.0, metavar="NS", help="sideways impulse at 1 s, N s"
-    )
+    roll.add_argument("--push", type=float, metavar="NS", help="sideways impulse at 1 s, N s")
     roll.add_argument("--record", type=Path, metavar="FILE", help="write a .gif or .mp4")
     roll.add_argument(
         "--csv",
@@ -91,24 +103,9 @@ def _roll(args: argparse.Namespace) -> int:
         raise SimError(f"--gui needs a display and no X server answers (DISPLAY {shown})")
     from sim.scenarios.roll import ScenarioError, run
 
-    options: dict[str, Any] = {
-        "modules": args.modules,
-        "seconds": args.seconds,
-        "seed": args.seed,
-        "gui": args.gui,
-        "record": args.record,
-        "csv": args.csv,
-        "plot": args.plot,
-        "summary": args.summary or (None if args.csv is None else args.csv.with_suffix(".json")),
-        "push": args.push,
-        "noise_std": args.noise,
-    }
-    if args.theta is not None:
-        options["theta"] = args.theta
-    if args.gait is not None:
-        options["gait"] = args.gait
     try:
-        result = run(**options)
+        config, outputs = roll_options(args)
+        result = run(config, outputs, gui=args.gui)
     except ScenarioError as err:
         raise SimError(str(err)) from None
     if args.format == "json":
@@ -119,3 +116,18 @@ def _roll(args: argparse.Namespace) -> int:
         print("rolltrack: the loop fell over", file=sys.stderr)
         return 1
     return 0
+
+
+def roll_options(args: argparse.Namespace) -> tuple[RollConfig, RollOutputs]:
+    """The run and the outputs ``sim roll`` asks for: the options given, every other field
+    its `RollConfig` default; ``--csv`` without ``--summary`` writes the summary beside it."""
+    from sim.scenarios.roll import RollConfig, RollOutputs
+
+    given: dict[str, Any] = {
+        field: getattr(args, dest)
+        for dest, field in ROLL_FLAGS.items()
+        if getattr(args, dest) is not None
+    }
+    config = RollConfig(**given)
+    summary = args.summary or (None if args.csv is None else args.csv.with_suffix(".json"))
+    return config, RollOutputs(record=args.record, csv=args.csv, plot=args.plot, summary=summary)

@@ -49,7 +49,7 @@ import json
 import math
 import os
 import time
-from collections.abc import Callable, Hashable, Mapping, Sequence
+from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from types import TracebackType
 from typing import Any, Protocol
@@ -110,6 +110,12 @@ class RunStats:
     def real_time_factor(self) -> float:
         """Simulated seconds per wall-clock second."""
         return self.seconds / self.wall if self.wall > 0 else math.inf
+
+
+def _vector(reading: Iterable[float]) -> Vec3:
+    """A sensor's reading (a numpy vector) as the plain ``(x, y, z)`` that ``Sense`` carries."""
+    x, y, z = (float(v) for v in reading)
+    return (x, y, z)
 
 
 @dataclass(order=True)
@@ -297,10 +303,10 @@ class Engine:
             self.write(stats)
         return stats
 
-    def readings(self) -> list[tuple[float, float, float]]:
+    def readings(self) -> list[Vec3]:
         """Every module's accelerometer vector now (each sensor is read once per control step:
         its acceleration term is a finite difference since the last reading)."""
-        return [tuple(float(v) for v in s.read()) for s in self.sensors]  # type: ignore[misc]
+        return [_vector(s.read()) for s in self.sensors]
 
     def _control(self, *, tick: bool) -> None:
         sensors = self.config.sensors

@@ -1,16 +1,29 @@
 """Scenario: a closed loop of SuperBot modules rolls by the reactive gait, and is measured.
 
-``run(**options)`` is what both ``rolltrack sim roll`` and the tests call. It is one scenario
-of `sim.scenarios.engine`: every module runs its own `sim.controllers.ReactiveGait` hosted by
-`sim.bridge.Bridge` at the control rate, reading only its own accelerometer: no ids, no
-messages (paper, Sections 5 and 7.2).
+``run(config, outputs)`` is what ``rolltrack sim roll``, the demo, the benchmark and the tests
+call: a `RollConfig` (the loop, its gait and its sensors: what decides the numbers) and a
+`RollOutputs` (the files to write), both frozen and validated on construction. It is one
+scenario of `sim.scenarios.engine`: every module runs its own `sim.controllers.ReactiveGait`
+hosted by `sim.bridge.Bridge` at the control rate, reading only its own accelerometer: no ids,
+no messages (paper, Sections 5 and 7.2).
+
+Examples
+--------
+>>> config = RollConfig(modules=8, gait="nearest")
+>>> config.tip_angle, config.scenario().rates.control_hz
+(105.0, 30.0)
+>>> RollConfig(push=math.inf)
+Traceback (most recent call last):
+...
+sim.scenarios.config.ScenarioError: the push must be a finite impulse, got inf
 """
 
 from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +31,7 @@ import numpy as np
 
 from kinematics.errors import KinematicsError
 from protocol.automaton import Automaton
-from sim.controllers import Angles, Hold, ReactiveGait
+from sim.controllers import Angles, GaitMapping, Hold, ReactiveGait
 from sim.gaits import DEFAULT_GAIT, GAITS, default_theta
 from sim.layout import superbot_layout
 from sim.model import ModuleParams
@@ -36,7 +49,15 @@ from sim.scenarios.engine import Engine, RunStats
 from sim.trajectory import TrajectoryRecorder
 from sim.world import PhysicsSettings
 
-__all__ = ["PAPER_SPEED", "Result", "ScenarioError", "demo_outputs", "run"]
+__all__ = [
+    "PAPER_SPEED",
+    "Result",
+    "RollConfig",
+    "RollOutputs",
+    "ScenarioError",
+    "demo_outputs",
+    "run",
+]
 
 PAPER_SPEED = 0.35
 """The rolling speed of the paper's 6-module hardware loop, m/s (Section 7.1)."""
@@ -45,7 +66,7 @@ UPRIGHT_TILT_DEG = 45.0
 """The loop counts as upright while its axle stays within this angle of horizontal."""
 
 PUSH_AT = 1.0
-"""When the sideways push of ``run(push=...)`` comes, simulated seconds."""
+"""When the sideways push of `RollConfig.push` comes, simulated seconds."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,91 +139,184 @@ class Result:
         return "\n".join(f"{k.ljust(width)}  {v}" for k, v in rows)
 
 
-def _check(gait: str, push: float) -> None:
-    if gait not in GAITS:
-        raise ScenarioError(f"unknown gait {gait!r} (gaits: {', '.join(GAITS)})")
-    if not math.isfinite(push):
-        raise ScenarioError(f"the push must be a finite impulse, got {push}")
+_DEFAULTS = ScenarioConfig()
+"""The defaults of the parts a `RollConfig` feeds, read from them (defined there once)."""
 
 
-def run(
-    *,
-    modules: int = 6,
-    seconds: float = 20.0,
-    seed: int = 0,
-    gui: bool = False,
-    record: Path | None = None,
-    csv: Path | None = None,
-    plot: Path | None = None,
-    summary: Path | None = None,
-    positions: Path | None = None,
-    gait: str = DEFAULT_GAIT,
-    theta: float | None = None,
-    control_hz: float = 30.0,
-    noise_std: float = 0.0,
-    filter_tau: float = 0.0,
-    inclinometer: bool = False,
-    push: float = 0.0,
-    controller: bool = True,
-    params: ModuleParams | None = None,
-    settings: PhysicsSettings | None = None,
-    latency: float = 0.01,
-    loss: float = 0.0,
-) -> Result:
-    """Roll a loop of ``modules`` for ``seconds`` of simulated time and measure it.
+@dataclass(frozen=True, slots=True)
+class RollConfig:
+    """One rolling run: the loop, its gait, its sensors and links (no output paths).
 
-    ``record`` writes a GIF/MP4, ``csv`` the trajectory (`sim.trajectory`), ``plot`` the
-    timeline (`sim.plots`), ``summary`` the JSON summary, ``positions`` a position-over-time
-    PNG. ``controller=False`` holds the regular polygon instead (the benchmark's baseline).
-    ``noise_std`` adds seeded Gaussian noise to every accelerometer axis (m/s^2);
-    ``filter_tau`` low-pass filters each reading with that time constant (s; 0: raw, as the
-    paper maps "accelerometer values directly"); ``inclinometer=True`` reads gravity alone
-    (an ideal orientation sensor), to measure what the accelerometer's dynamics cost.
-    ``push`` is a sideways impulse (N s, along +y, shared by the modules) one second in, to
-    test that "stayed upright" means something.
+    Each field left out takes the default of the typed part it feeds (`ScenarioConfig`,
+    `Rates`, `SensorConfig`, `NetworkConfig`, `sim.gaits`), so a default is defined once;
+    ``rolltrack sim roll`` passes only the options typed (`sim.commands.sim.roll_options`).
+    Construction validates every field and raises one `ScenarioError` naming the first bad
+    one: the gait and the push here, the rates, sensors, links, module count, duration and
+    seed as `ScenarioConfig` and its parts check them, and θ by building the gait.
     """
-    _check(gait, push)
-    settings = settings or PhysicsSettings()
-    config = ScenarioConfig(
-        modules=modules,
-        seconds=seconds,
-        seed=seed,
-        stance=GAITS[gait].stance,
-        rates=Rates(physics_hz=1.0 / settings.time_step, control_hz=control_hz),
-        sensors=SensorConfig(
-            kind="vector", noise_std=noise_std, tau=filter_tau, dynamic=not inclinometer
-        ),
-        network=NetworkConfig(latency=latency, loss=loss),
-        record=RecordConfig(trajectory=csv, summary=summary, video=record, plot=plot),
-        params=params or ModuleParams(),
-        physics=settings,
-        gui=gui,
-    )
-    if positions is not None:
-        positions.parent.mkdir(parents=True, exist_ok=True)
-    theta = default_theta(modules) if theta is None else theta
-    try:
-        mapping = GAITS[gait].build(modules, theta, superbot_layout())
-    except KinematicsError as err:
-        raise ScenarioError(
-            f"the {gait} gait cannot run {modules} modules at θ = {theta:g}° (at most "
-            f"{_largest_loop(gait)} at the default θ): {err}"
-        ) from None
+
+    modules: int = _DEFAULTS.modules
+    """Modules in the loop: even, 6 to `sim.scenarios.config.MAX_MODULES`."""
+    seconds: float = _DEFAULTS.seconds
+    """Simulated time, s."""
+    seed: int = _DEFAULTS.seed
+    """Seed of the accelerometer noise and of the links' losses."""
+    gait: str = DEFAULT_GAIT
+    """The reading of the index rule (`sim.gaits.GAITS`); it also picks the rest pose."""
+    theta: float | None = None
+    """Tip angle θ of Eqs 2-3, degrees (``None``: `sim.gaits.default_theta`, `tip_angle`)."""
+    push: float = 0.0
+    """A sideways impulse (N s, along +y, shared by the modules) at `PUSH_AT`, to test that
+    "stayed upright" means something (0: none)."""
+    controller: bool = True
+    """Run the gait; ``False`` holds the regular polygon instead (the benchmark's baseline)."""
+    control_hz: float = _DEFAULTS.rates.control_hz
+    """Control rate, Hz (the physics rate is ``1 / physics.time_step``)."""
+    noise_std: float = _DEFAULTS.sensors.noise_std
+    """Seeded Gaussian noise on every accelerometer axis, m/s^2."""
+    filter_tau: float = _DEFAULTS.sensors.tau
+    """Low-pass time constant of each reading, s (0: raw, as the paper maps "accelerometer
+    values directly")."""
+    inclinometer: bool = not _DEFAULTS.sensors.dynamic
+    """Read gravity alone (an ideal orientation sensor), to measure what the accelerometer's
+    dynamics cost."""
+    latency: float = _DEFAULTS.network.latency
+    """One-hop latency of the links, s (the gait sends no messages)."""
+    loss: float = _DEFAULTS.network.loss
+    """Probability that a message is lost."""
+    params: ModuleParams = field(default_factory=ModuleParams)
+    """The modules' physical parameters."""
+    physics: PhysicsSettings = field(default_factory=PhysicsSettings)
+    """Solver settings; the physics rate is ``1 / physics.time_step``."""
+
+    def __post_init__(self) -> None:
+        if self.gait not in GAITS:
+            raise ScenarioError(f"unknown gait {self.gait!r} (gaits: {', '.join(GAITS)})")
+        if not math.isfinite(self.push):
+            raise ScenarioError(f"the push must be a finite impulse, got {self.push}")
+        self.scenario()
+        self.mapping()
+
+    @property
+    def tip_angle(self) -> float:
+        """θ in force, degrees: ``theta``, or the default of this loop size."""
+        return default_theta(self.modules) if self.theta is None else self.theta
+
+    @property
+    def label(self) -> str:
+        """What the loop runs: the gait's name, or ``hold``."""
+        return self.gait if self.controller else "hold"
+
+    def scenario(self, outputs: RollOutputs | None = None, *, gui: bool = False) -> ScenarioConfig:
+        """The engine's configuration of this run, writing ``outputs``."""
+        return ScenarioConfig(
+            modules=self.modules,
+            seconds=self.seconds,
+            seed=self.seed,
+            stance=GAITS[self.gait].stance,
+            rates=Rates(physics_hz=1.0 / self.physics.time_step, control_hz=self.control_hz),
+            sensors=SensorConfig(
+                kind="vector",
+                noise_std=self.noise_std,
+                tau=self.filter_tau,
+                dynamic=not self.inclinometer,
+            ),
+            network=NetworkConfig(latency=self.latency, loss=self.loss),
+            record=RecordConfig() if outputs is None else outputs.record_config(),
+            params=self.params,
+            physics=self.physics,
+            gui=gui,
+        )
+
+    def mapping(self) -> GaitMapping:
+        """The gait's mapping for this loop at `tip_angle` (`ScenarioError` if it has none)."""
+        theta = self.tip_angle
+        try:
+            return GAITS[self.gait].build(self.modules, theta, superbot_layout())
+        except KinematicsError as err:
+            raise ScenarioError(
+                f"the {self.gait} gait cannot run {self.modules} modules at θ = {theta:g}° "
+                f"(at most {_largest_loop(self.gait)} at the default θ): {err}"
+            ) from None
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-ready dict (`dataclasses.asdict`); `from_json` reads it back."""
+        return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> RollConfig:
+        """The configuration `to_json` wrote (any field left out takes its default)."""
+        names = [f.name for f in fields(cls)]
+        unknown = sorted(set(data) - set(names))
+        if unknown:
+            raise ScenarioError(f"unknown roll option {unknown[0]!r} (options: {', '.join(names)})")
+        values = dict(data)
+        if "params" in values:
+            values["params"] = ModuleParams(**values["params"])
+        if "physics" in values:
+            values["physics"] = PhysicsSettings(**values["physics"])
+        return cls(**values)
+
+
+@dataclass(frozen=True, slots=True)
+class RollOutputs:
+    """What a rolling run writes; ``None`` writes nothing of that kind.
+
+    Construction checks the paths as `RecordConfig` does (suffixes, folders, no two outputs
+    the same file) and raises `ScenarioError`.
+    """
+
+    record: Path | None = None
+    """A GIF or MP4 of the run."""
+    csv: Path | None = None
+    """The trajectory (`sim.trajectory`), its messages beside it."""
+    plot: Path | None = None
+    """The timeline (`sim.plots`): modes, height, heading, speed."""
+    summary: Path | None = None
+    """The JSON summary: the engine's, the result under ``roll``, the `RollConfig` under
+    ``config``."""
+    positions: Path | None = None
+    """A position-over-time PNG, the paper's speed drawn for reference."""
+
+    def __post_init__(self) -> None:
+        self.record_config()
+
+    def record_config(self) -> RecordConfig:
+        """The engine's recording of these outputs (all but ``positions``)."""
+        return RecordConfig(
+            trajectory=self.csv, summary=self.summary, video=self.record, plot=self.plot
+        )
+
+
+def run(config: RollConfig, outputs: RollOutputs | None = None, *, gui: bool = False) -> Result:
+    """Roll the loop ``config`` describes for ``config.seconds`` of simulated time, measure it,
+    and write ``outputs``; ``gui`` opens pybullet's window (it needs a display)."""
+    outputs = outputs or RollOutputs()
+    scenario = config.scenario(outputs, gui=gui)
+    if outputs.positions is not None:
+        outputs.positions.parent.mkdir(parents=True, exist_ok=True)
+    theta = config.tip_angle
+    mapping = config.mapping()
     layout = superbot_layout()
     automaton: Automaton[Angles | None] = (
-        ReactiveGait(mapping, label=gait) if controller else Hold(layout.regular_angles(modules))
+        ReactiveGait(mapping, label=config.gait)
+        if config.controller
+        else Hold(layout.regular_angles(config.modules))
     )
-    label = gait if controller else "hold"
-    with Engine(config, automaton) as engine:
-        if push:
+    label = config.label
+    with Engine(scenario, automaton) as engine:
+        if config.push:
+            push = config.push
             engine.at(PUSH_AT, lambda e: _push(e, push))
         stats = engine.run(write=False)
         result = _result(engine, stats, gait=label, theta=theta)
-        engine.write(stats, {"roll": result.to_json()})
-    if positions is not None:
+        engine.write(stats, {"roll": result.to_json(), "config": config.to_json()})
+    if outputs.positions is not None:
         reference = (PAPER_SPEED, f"paper's hardware, 6 modules: {PAPER_SPEED} m/s")
-        title = f"{modules}-module loop, {label} gait, θ = {theta:g}°"
-        plot_positions(_positions(engine.recorder), positions, title=title, reference=reference)
+        title = f"{config.modules}-module loop, {label} gait, θ = {theta:g}°"
+        plot_positions(
+            _positions(engine.recorder), outputs.positions, title=title, reference=reference
+        )
     return result
 
 
@@ -274,7 +388,10 @@ def demo_outputs(out: Path, *, modules: int = 6, seconds: float = 8.0) -> list[P
         stem.with_name(f"{stem.name}_position.png"),
         (stem.with_suffix(".csv")),
     )
-    result = run(modules=modules, seconds=seconds, record=gif, positions=png, csv=table)
+    result = run(
+        RollConfig(modules=modules, seconds=seconds),
+        RollOutputs(record=gif, positions=png, csv=table),
+    )
     summary = stem.with_suffix(".json")
     summary.write_text(json.dumps(result.to_json(), indent=2) + "\n")
     return [gif, png, table, summary]

@@ -11,7 +11,7 @@ import pytest
 from kinematics.superbot import JointLimits
 from sim.layout import pose_of, superbot_layout
 from sim.model import ModuleParams, SuperBotModule, build_loop
-from sim.scenarios.roll import run
+from sim.scenarios.roll import RollConfig, run
 from sim.urdf import block_inertia, block_profile, bracket_inertia, write_module_urdf
 from sim.world import Pose, World
 
@@ -131,7 +131,7 @@ def test_the_two_blocks_of_a_module_never_overlap_while_rolling(modules: int) ->
     with World() as world:
         loop = build_loop(world, modules)
         assert min(m.block_gap() for m in loop.modules) > BLOCK_GAP_MM / 1000
-    rolled = run(modules=modules, seconds=6.0)
+    rolled = run(RollConfig(modules=modules, seconds=6.0))
     assert rolled.distance > 1.0
     assert rolled.block_gap_min > BLOCK_GAP_MM / 1000
 

@@ -7,6 +7,7 @@ import math
 import os
 import subprocess
 import sys
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -16,12 +17,14 @@ import pytest
 from kinematics.superbot import Body, Face, body_transforms, face_transform
 from protocol.topology import End, Port
 from sim.bridge import Bridge, TokenRelay
-from sim.cli import main
+from sim.cli import build_parser, main
+from sim.commands.sim import ROLL_FLAGS, roll_options
 from sim.connectors import face_pose, quat_from_axis_angle
 from sim.layout import superbot_layout
 from sim.model import ModuleParams, SuperBotModule, build_loop
-from sim.scenarios.roll import PAPER_SPEED, run
-from sim.world import Pose, World, rotation_matrix
+from sim.scenarios.config import NetworkConfig, Rates, ScenarioConfig, ScenarioError, SensorConfig
+from sim.scenarios.roll import PAPER_SPEED, RollConfig, RollOutputs, run
+from sim.world import PhysicsSettings, Pose, World, rotation_matrix
 
 pytestmark = pytest.mark.sim
 
@@ -40,7 +43,7 @@ SLIP_SHARE = 0.1
 def test_loops_of_6_8_and_10_modules_roll_several_module_lengths_and_stay_upright(
     modules: int,
 ) -> None:
-    result = run(modules=modules, seconds=6.0)
+    result = run(RollConfig(modules=modules, seconds=6.0))
     assert result.distance > 3 * MODULE_LENGTH
     assert result.steady_speed > PAPER_SPEED
     assert result.upright
@@ -51,22 +54,22 @@ def test_loops_of_6_8_and_10_modules_roll_several_module_lengths_and_stay_uprigh
 
 
 def test_holding_the_regular_polygon_stands_still() -> None:
-    result = run(modules=6, seconds=2.0, controller=False)
+    result = run(RollConfig(modules=6, seconds=2.0, controller=False))
     assert result.distance < 0.01
     assert result.upright
 
 
 def test_a_run_is_deterministic(tmp_path: Path) -> None:
     first, second = tmp_path / "a.csv", tmp_path / "b.csv"
-    run(modules=6, seconds=2.0, seed=3, noise_std=0.2, csv=first)
-    run(modules=6, seconds=2.0, seed=3, noise_std=0.2, csv=second)
+    run(RollConfig(modules=6, seconds=2.0, seed=3, noise_std=0.2), RollOutputs(csv=first))
+    run(RollConfig(modules=6, seconds=2.0, seed=3, noise_std=0.2), RollOutputs(csv=second))
     assert first.read_bytes() == second.read_bytes()
     assert len(first.read_text().splitlines()) == 1 + 41  # header, 20 Hz for 2 s and t = 0
 
 
 def test_a_run_in_another_process_gives_the_same_trajectory(tmp_path: Path) -> None:
     here, there = tmp_path / "here.csv", tmp_path / "there.csv"
-    run(modules=6, seconds=1.0, seed=5, csv=here)
+    run(RollConfig(modules=6, seconds=1.0, seed=5), RollOutputs(csv=here))
     argv = ["sim", "roll", "--seconds", "1", "--seed", "5", "--csv", str(there)]
     code = f"from sim.cli import main; main({argv!r})"
     subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
@@ -134,6 +137,7 @@ def test_sim_roll_writes_a_trajectory_a_summary_a_timeline_and_an_mp4(
     assert "1 tick = 1 control period = 33.3 ms" in capsys.readouterr().out
     summary = json.loads(table.with_suffix(".json").read_text())
     assert summary["roll"]["modules"] == 6 and summary["ticks"]["deadline"] == 1
+    assert RollConfig.from_json(summary["config"]) == RollConfig(seconds=0.5)
     header = table.read_text().splitlines()[0].split(",")
     assert {"m5_yaw_target", "m5_yaw_torque", "m5_mode", "m5_step", "messages"} <= set(header)
     assert video.read_bytes()[4:8] == b"ftyp"  # an MP4 container
@@ -204,7 +208,71 @@ def test_rolltrack_topologies_never_imports_pybullet() -> None:
 
 
 def test_a_rolling_loop_shrugs_off_a_small_sideways_push_and_falls_flat_after_a_hard_one() -> None:
-    nudged = run(modules=6, seconds=4.0, push=2.0)
+    nudged = run(RollConfig(modules=6, seconds=4.0, push=2.0))
     assert nudged.upright and nudged.max_tilt > 1.0
-    shoved = run(modules=6, seconds=4.0, push=5.0)
+    shoved = run(RollConfig(modules=6, seconds=4.0, push=5.0))
     assert not shoved.upright and shoved.max_tilt > 80.0
+
+
+def test_the_roll_configuration_takes_its_defaults_from_the_parts_it_feeds() -> None:
+    config, scenario = RollConfig(), ScenarioConfig()
+    assert (config.modules, config.seconds, config.seed) == (6, 20.0, 0)
+    assert (config.modules, config.seconds, config.seed) == (
+        scenario.modules,
+        scenario.seconds,
+        scenario.seed,
+    )
+    assert config.scenario().rates == Rates()
+    assert config.scenario().sensors == SensorConfig()
+    assert config.scenario().network == NetworkConfig()
+    assert config.scenario().physics == PhysicsSettings()
+    assert config.tip_angle == 90.0 and config.gait == "corner" and config.label == "corner"
+    assert RollConfig(controller=False).label == "hold"
+    custom = RollConfig(modules=8, theta=100.0, params=ModuleParams(torque=4.0), loss=0.1)
+    assert RollConfig.from_json(json.loads(json.dumps(custom.to_json()))) == custom
+
+
+@pytest.mark.parametrize(
+    ("options", "says"),
+    [
+        ({"gait": "sideways"}, "unknown gait 'sideways'"),
+        ({"push": math.nan}, "the push must be a finite impulse"),
+        ({"modules": 7}, "--modules must be even"),
+        ({"seconds": 0.0}, "--seconds must be positive"),
+        ({"seed": -1}, "--seed must be at least 0"),
+        ({"control_hz": 500.0}, "the control rate"),
+        ({"noise_std": -1.0}, "sensor noise"),
+        ({"filter_tau": -1.0}, "filter time constant"),
+        ({"latency": -1.0}, "latency"),
+        ({"loss": 2.0}, "loss probability"),
+        ({"theta": 200.0}, "θ = 200°"),
+        ({"modules": 16}, "at most 14 at the default θ"),
+    ],
+)
+def test_a_bad_roll_configuration_is_one_error_naming_the_field(
+    options: dict[str, object], says: str
+) -> None:
+    with pytest.raises(ScenarioError, match=says):
+        RollConfig(**options)  # type: ignore[arg-type]
+
+
+def test_bad_roll_outputs_are_refused_before_a_run(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError, match=r"use a \.gif or \.mp4"):
+        RollOutputs(record=tmp_path / "out.png")
+    with pytest.raises(ScenarioError, match="both write"):
+        RollOutputs(csv=tmp_path / "x.csv", summary=tmp_path / "x.csv")
+    with pytest.raises(ScenarioError, match="unknown roll option 'speed'"):
+        RollConfig.from_json({"speed": 1.0})
+
+
+def test_sim_roll_declares_no_defaults_of_its_own() -> None:
+    parser, _ = build_parser()
+    names = {f.name for f in fields(RollConfig)}
+    assert set(ROLL_FLAGS.values()) <= names
+    args = parser.parse_args(["sim", "roll"])
+    assert all(getattr(args, dest) is None for dest in ROLL_FLAGS)
+    assert roll_options(args) == (RollConfig(), RollOutputs())
+    argv = ["sim", "roll", "-n", "8", "--noise", "0.2", "--gait", "nearest", "--csv", "r.csv"]
+    config, outputs = roll_options(parser.parse_args(argv))
+    assert config == RollConfig(modules=8, noise_std=0.2, gait="nearest")
+    assert outputs == RollOutputs(csv=Path("r.csv"), summary=Path("r.json"))
