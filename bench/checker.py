@@ -2,6 +2,12 @@
 reference model of a quarter of a million states, against a hand-written minimal BFS over the
 same model in the same run; and the symmetry reduction factor on rings of 4 to 8 modules.
 
+The two state stores (issue 15, `protocol.checker.store`) are measured side by side in the
+same run: states/s (wall clock and CPU time, best of two, interleaved), bytes per state as
+the store accounts them (``sys.getsizeof`` of its structures), as tracemalloc sees the
+exploration's peak (everything allocated during it, the system's memo tables included), and
+as resident memory grows in a fresh process running one exploration.
+
 The reference model: a ring of 5 modules, each flipping a bit on every tick and sending it out
 of BACK (a capacity-1 channel that drops on full), storing the last bit it received. Every
 module's tick is always enabled, so the branching is high: 12^5 = 248,832 states.
@@ -9,12 +15,16 @@ module's tick is always enabled, so the branching is high: 12^5 = 248,832 states
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import time
+import tracemalloc
 from collections import deque
 from collections.abc import Iterator
 
 from protocol.automaton import Automaton, Event, Outcomes, Receive, Send, Tick, stay
-from protocol.checker import always, check
+from protocol.checker import Property, always, bfs, check, explore
+from protocol.checker.store import STORES
 from protocol.network import Network, Overflow
 from protocol.system import System
 from protocol.topology import Port
@@ -71,20 +81,93 @@ def hand_bfs(n: int) -> int:
     return len(seen)
 
 
+def _system(n: int = N) -> System:
+    return System(ring(n), Flip(), network=Network(capacity=1, overflow=Overflow.DROP))
+
+
+def _property() -> Property:
+    return always("bits are bits", lambda v: all(s[0] in (0, 1) for s in v.modules))
+
+
+def _timed(store: str) -> tuple[int, int, float, float, int]:
+    """States, transitions, wall and CPU seconds, stored bytes of one exploration."""
+    system, prop = _system(), _property()
+    wall, cpu = time.perf_counter(), time.process_time()
+    exp = explore(system, [prop], store=store)
+    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    return len(exp.graph), exp.transitions, wall, cpu, exp.graph.stored_bytes()
+
+
+def _traced(store: str) -> float:
+    """Peak bytes tracemalloc sees during one exploration, per state."""
+    system, prop = _system(), _property()
+    tracemalloc.start()
+    try:
+        exp = explore(system, [prop], store=store)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    return peak / len(exp.graph)
+
+
+_RSS = """
+import sys
+from pathlib import Path
+from bench.checker import _property, _system
+from protocol.checker import explore
+def kb(field):  # VmRSS: now; VmHWM: the peak of this process (ru_maxrss survives exec)
+    lines = Path("/proc/self/status").read_text().splitlines()
+    return int(next(x for x in lines if x.startswith(field)).split()[1])
+system, prop = _system(), _property()
+before = kb("VmRSS")
+exp = explore(system, [prop], store=sys.argv[1])
+print((kb("VmHWM") - before) * 1024 / len(exp.graph))
+"""
+
+
+def _resident(store: str) -> float:
+    """Growth of peak resident memory over one exploration in a fresh process, per state
+    (Linux: read from /proc)."""
+    out = subprocess.run(
+        [sys.executable, "-c", _RSS, store], capture_output=True, text=True, check=True
+    )
+    return float(out.stdout.split()[-1])
+
+
 def _reference() -> None:
-    prop = always("bits are bits", lambda v: all(s[0] in (0, 1) for s in v.modules))
-    ours = base = 0.0
+    rates = dict.fromkeys(STORES, (0.0, 0.0))
+    stored: dict[str, float] = {}
+    base = 0.0
     for _ in range(2):  # best of two, interleaved, against the machine's noise
         start = time.perf_counter()
         hand = hand_bfs(N)
         base = max(base, hand / (time.perf_counter() - start))
-        system = System(ring(N), Flip(), network=Network(capacity=1, overflow=Overflow.DROP))
-        result = check(system, [prop])
-        assert result.states == hand == 12**N, (result.states, hand)
-        ours = max(ours, result.states / result.seconds)
-    print(f"reference model: {result.states:,} states, {result.transitions:,} transitions")
-    per_state = result.bytes_per_state
-    print(f"checker:  {ours:,.0f} unique states/s, {per_state:.0f} bytes per stored state")
+        for store in STORES:
+            states, transitions, wall, cpu, size = _timed(store)
+            assert states == hand == 12**N, (states, hand)
+            best_wall, best_cpu = rates[store]
+            rates[store] = (max(best_wall, states / wall), max(best_cpu, states / cpu))
+            stored[store] = size / states
+    system = _system()
+    result = check(system, [_property()])
+    assert result.states == 12**N
+    print(f"reference model: {states:,} states, {transitions:,} transitions")
+    traced = {store: _traced(store) for store in rates}
+    resident = {store: _resident(store) for store in rates}
+    for store, (wall, cpu) in rates.items():
+        print(
+            f"store {store:6}: {wall:,.0f} unique states/s ({cpu:,.0f} per CPU second), "
+            f"{stored[store]:.0f} bytes per stored state; tracemalloc peak "
+            f"{traced[store]:.0f} B/state, RSS growth {resident[store]:.0f} B/state"
+        )
+    (old, old_cpu), (new, new_cpu) = rates["object"], rates["flat"]
+    print(
+        f"ratio flat/object: states/s {new / old:.2f}x ({new_cpu / old_cpu:.2f}x CPU), "
+        f"bytes per state {stored['flat'] / stored['object']:.2f}x "
+        f"(aims: states/s not lower, <= 60 B/state)"
+    )
+    ours = rates[bfs.STORE][0]
+    print(f"checker (default store, {bfs.STORE}): {ours:,.0f} unique states/s")
     print(f"hand BFS: {base:,.0f} unique states/s (a set of tuples and a deque)")
     print(f"ratio hand/checker: {base / ours:.2f}x (aim: within 2x)")
     print(f"checker peak RSS {result.peak_rss_mb:.0f} MB")

@@ -10,14 +10,19 @@ from __future__ import annotations
 
 import resource
 import time
+from bisect import bisect_right
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from itertools import chain
 from typing import Any
+
+import numpy as np
 
 from protocol.checker.graph import StateGraph
 from protocol.checker.model import OVERFLOW, Key, Model, Successors
 from protocol.checker.por import PartialOrder
 from protocol.checker.properties import Kind, Property
+from protocol.checker.store import FlatStore, ObjectStore
 from protocol.checker.symmetry import Symmetry, SymmetryError
 from protocol.checker.trace import Trace, trace_to
 from protocol.guard import Guard, Interrupted, interrupted, poll
@@ -26,6 +31,13 @@ __all__ = ["Bounds", "Discovery", "Exploration", "Result", "explore"]
 
 SYMMETRY_CHECKS = 2000
 """Visited states on which every property is compared across the whole orbit (then 1 in 97)."""
+
+STORE = "object"
+"""The state store `explore` uses unless told (`protocol.checker.store`: ``object``, ``flat``)."""
+
+CHUNK = 2048
+"""States expanded together on the safety fast path with the flat store (aligned runs of the
+BFS queue, never across a level): their next keys are looked up in one batch."""
 
 
 @dataclass(frozen=True)
@@ -143,6 +155,7 @@ def explore(
     progress: Callable[[int, int], None] | None = None,
     reduction: PartialOrder | None = None,
     fast: bool = True,
+    store: str | None = None,
 ) -> Exploration:
     """Breadth-first search of ``model``; safety properties are decided on the way.
 
@@ -154,12 +167,18 @@ def explore(
     ``fast`` (default) takes the model's ``next_keys`` when it has one and nothing needs
     actions or probabilities (no edges kept, no reduction): the same states and counts.
 
+    ``store`` names where visited states are kept (default `STORE`): ``"object"`` (a dict of
+    keys) or ``"flat"`` (`protocol.checker.store.FlatStore`: one byte array and an integer
+    hash index). Both number states alike, so everything found is the same; with ``"flat"``
+    the fast path expands runs of `CHUNK` states at once and looks their next keys up in one
+    batch, and a ``max_states`` bound still stops before the same state.
+
     A bound (``bounds``, or a budget of the `protocol.guard.Guard` in force) stops the search
     with an incomplete exploration; Ctrl-C raises `protocol.guard.Interrupted` carrying it.
     """
     props = tuple(properties)
     keep_edges = any(p.kind.liveness for p in props) if edges is None else edges
-    graph = StateGraph(edges=keep_edges)
+    graph = StateGraph(edges=keep_edges, store=STORE if store is None else store)
     canon: Callable[[Key], Key] = symmetry.canonical if symmetry else (lambda k: k)
     run = _Run(model, props, graph, symmetry, reduction, fast=fast)
     start = time.perf_counter()
@@ -186,21 +205,26 @@ def explore(
                 break
             if (
                 bounds.max_seconds is not None
-                and i % 256 == 0
+                and (i % 256 == 0 or run.batched)
                 and time.perf_counter() - start > bounds.max_seconds
             ):
                 stopped = "max_seconds"
                 break
-            transitions += run.expand(i, canon)
-            if i % 4096 == 0:
-                if progress is not None:
-                    progress(i, len(graph))
-                stopped = poll(i, len(graph), unit="states")
-                if stopped is None and memory is not None:
-                    stopped = memory.exceeded()
+            if run.batched:
+                end = min(level_end, (i // CHUNK + 1) * CHUNK)
+                done, count = run.expand_run(i, end, canon, bounds.max_states)
+            else:
+                end = done = i + 1
+                count = run.expand(i, canon)
+            transitions += count
+            if done < end:
+                stopped = "max_states"
+                break
+            if (end - 1) // 4096 > (i - 1) // 4096:  # expanded a multiple of 4096
+                stopped = _poll(end - 1, len(graph), progress, memory)
                 if stopped is not None:
                     break
-            i += 1
+            i = end
     except KeyboardInterrupt:
         interrupted()
         stopped = "interrupted"
@@ -225,6 +249,18 @@ def explore(
     return exploration
 
 
+def _poll(
+    done: int, total: int, progress: Callable[[int, int], None] | None, memory: Guard | None
+) -> str | None:
+    """Report progress; the budget that ran out (of the guard in force, or ``memory``)."""
+    if progress is not None:
+        progress(done, total)
+    stopped = poll(done, total, unit="states")
+    if stopped is None and memory is not None:
+        stopped = memory.exceeded()
+    return stopped
+
+
 class _Run:
     """The per-state work of one exploration: labelling, safety verdicts, edge recording."""
 
@@ -247,6 +283,9 @@ class _Run:
         found = model.next_keys if hasattr(type(model), "next_keys") else None  # type: ignore[attr-defined]
         usable = fast and reduction is None and not graph.keep_edges
         self.fast: Callable[[Key], list[Key] | None] | None = found if usable else None
+        self.flat = graph.store if isinstance(graph.store, FlatStore) else None
+        self.objects = graph.store if isinstance(graph.store, ObjectStore) else None
+        self.batched = self.fast is not None and self.flat is not None
         self.discoveries: dict[str, Discovery] = {}
         self.labels = {
             p.name: bytearray() for p in props if p.kind.liveness or p.kind is Kind.DEADLOCK
@@ -257,8 +296,9 @@ class _Run:
         self.pending = list(self.safety)  # safety properties not yet decided
         self.terminal: list[int] = []
 
-    def label(self, i: int) -> None:
-        key = self.graph.keys[i]
+    def label(self, i: int, key: Key | None = None) -> None:
+        if key is None:
+            key = self.graph.keys[i]
         if key == OVERFLOW:
             if "channel capacity" not in self.discoveries:
                 self.discoveries["channel capacity"] = Discovery(
@@ -320,10 +360,11 @@ class _Run:
         return successors
 
     def _add_all(self, i: int, nexts: list[Key], canon: Callable[[Key], Key]) -> int:
-        """Store the next keys of state ``i`` (the fast path: no edges are kept)."""
-        graph = self.graph
-        index, keys, parents = graph.index, graph.keys, graph.parent
-        if not nexts and graph.keys[i] != OVERFLOW:
+        """Store the next keys of state ``i`` (the fast path: no edges are kept), in the object
+        store (the flat one takes runs of states: `expand_run`)."""
+        assert self.objects is not None
+        index, keys, parents = self.objects.index, self.objects.keys, self.objects.parent
+        if not nexts and keys[i] != OVERFLOW:
             self.terminal.append(i)
         sym = self.symmetry is not None
         for raw in nexts:
@@ -335,6 +376,67 @@ class _Run:
                 self.label(len(keys) - 1)
         return len(nexts)
 
+    def expand_run(
+        self, i: int, end: int, canon: Callable[[Key], Key], max_states: int | None
+    ) -> tuple[int, int]:
+        """Expand states ``i .. end - 1`` on the fast path, their next keys looked up at once.
+
+        The same as expanding them one by one: new states get the ids, parents and labels
+        (in that order) the one-at-a-time search gives them, and under ``max_states`` the run
+        stops before the first state that search would not expand. Returns how far it got
+        (``end`` unless stopped) and the transitions counted.
+        """
+        assert self.fast is not None and self.flat is not None
+        store, fast, model = self.flat, self.fast, self.model
+        sym = self.symmetry is not None
+        lists: list[list[Key]] = []
+        stuck: list[int] = []  # states with no successor (terminal), in order
+        for s in range(i, end):
+            key = store.key(s)
+            if key == OVERFLOW:
+                lists.append([])
+                continue
+            nexts = fast(key)
+            if nexts is None:  # the model declines for this state: every branch, in order
+                successors = model.successors(key)
+                nexts = [raw for _, branches in successors for _, raw in branches]
+                if not successors:
+                    stuck.append(s)
+            elif not nexts:
+                stuck.append(s)
+            lists.append([canon(k) for k in nexts] if sym else nexts)
+        lengths = list(map(len, lists))
+        candidates = list(chain.from_iterable(lists))
+        missing = np.flatnonzero(store.find_many(candidates) < 0)
+        new_keys: list[Key] = []
+        new_parents: list[int] = []
+        if missing.size:
+            owners = np.repeat(np.arange(i, end), lengths)[missing].tolist()
+            missed = [candidates[m] for m in missing.tolist()]
+            first = dict(zip(reversed(missed), reversed(owners), strict=True))
+            new_keys = list(dict.fromkeys(missed))  # first occurrences, in order
+            new_parents = [first[k] for k in new_keys]
+        done = end
+        if max_states is not None and len(store) + len(new_keys) >= max_states:
+            # The one-at-a-time search stops before the first state s with len(graph) >=
+            # max_states: s is one past the parent of the new state that fills the room,
+            # and every state found by the states before s stays.
+            room = max_states - len(store)
+            done = min(end, new_parents[room - 1] + 1)
+            kept = bisect_right(new_parents, done - 1)
+            new_keys, new_parents = new_keys[:kept], new_parents[:kept]
+        first_id = j = store.extend(new_keys, new_parents)
+        try:
+            for j, key in enumerate(new_keys, first_id):
+                self.label(j, key)
+        except KeyboardInterrupt:
+            store.truncate(j)  # keep only labelled states
+            for label in self.labels.values():
+                del label[j:]
+            raise
+        self.terminal.extend(s for s in stuck if s < done)
+        return done, sum(lengths[: done - i])
+
     def expand(self, i: int, canon: Callable[[Key], Key]) -> int:
         if self.fast is not None:
             key = self.graph.keys[i]
@@ -345,8 +447,7 @@ class _Run:
         key = graph.keys[i]
         count = 0
         keep = graph.keep_edges
-        index, sym = graph.index, self.symmetry
-        keys, parents = graph.keys, graph.parent
+        sym, objects = self.symmetry, self.objects
         if key != OVERFLOW:
             successors = model.successors(key) if self.por is None else self._ample(i, key, canon)
             if not successors:
@@ -357,12 +458,19 @@ class _Run:
                     env = model.environmental(action)
                 for p, raw in branches:
                     nxt = raw if sym is None else canon(raw)
-                    j = index.get(nxt)
-                    if j is None:
-                        j = index[nxt] = len(keys)
-                        keys.append(nxt)
-                        parents.append(i)
-                        self.label(j)
+                    if objects is None:
+                        j, new = graph.store.add(nxt, i)
+                        if new:
+                            self.label(j, nxt)
+                    else:
+                        found = objects.index.get(nxt)
+                        if found is None:
+                            j = objects.index[nxt] = len(objects.keys)
+                            objects.keys.append(nxt)
+                            objects.parent.append(i)
+                            self.label(j)
+                        else:
+                            j = found
                     if keep:
                         graph.add_edge(j, ordinal, cls, p, env)
                 count += len(branches)

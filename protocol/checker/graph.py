@@ -1,7 +1,10 @@
 """The explored state graph: interned keys in BFS order, parents, and (optionally) edges.
 
 States are numbered in discovery order, so the list of keys is also the BFS queue and a
-parent pointer per state gives shortest paths. When liveness or probabilities are asked for,
+parent pointer per state gives shortest paths. Keys and parents live in a store
+(`protocol.checker.store`): Python objects (``"object"``) or one flat byte array with an
+integer hash index (``"flat"``); ``keys[i]``, ``index[key]`` and ``parent[i]`` read the same
+either way. When liveness or probabilities are asked for,
 every transition is kept in compact arrays (CSR layout: the edges of state ``i`` are
 ``edge_start[i] : edge_start[i + 1]``), each with its target, the ordinal of the action it
 belongs to within its source state (so branches of one action stay together, as an MDP
@@ -11,10 +14,11 @@ needs), the action's weak-fairness class and its probability.
 from __future__ import annotations
 
 from array import array
-from collections.abc import Hashable, Iterator
+from collections.abc import Hashable, Iterator, Sequence
 from fractions import Fraction
 
 from protocol.checker.model import Key
+from protocol.checker.store import FlatStore, KeyIndex, KeyList, ObjectStore, make_store
 
 __all__ = ["NONE_CLASS", "StateGraph"]
 
@@ -25,10 +29,15 @@ NONE_CLASS = -1
 class StateGraph:
     """Keys, parents and edges of an explored model."""
 
-    def __init__(self, *, edges: bool) -> None:
-        self.keys: list[Key] = []
-        self.index: dict[Key, int] = {}
-        self.parent = array("q")
+    def __init__(self, *, edges: bool, store: str = "object") -> None:
+        self.store: ObjectStore | FlatStore = make_store(store)
+        self.keys: Sequence[Key]
+        self.index: dict[Key, int] | KeyIndex
+        if isinstance(self.store, ObjectStore):
+            self.keys, self.index = self.store.keys, self.store.index
+        else:
+            self.keys, self.index = KeyList(self.store), KeyIndex(self.store)
+        self.parent: array[int] = self.store.parent
         self.initial: list[tuple[Fraction, int]] = []
         self.keep_edges = edges
         self.edge_start = array("q", [0])
@@ -43,18 +52,11 @@ class StateGraph:
         self.prob_values: list[Fraction] = []
 
     def __len__(self) -> int:
-        return len(self.keys)
+        return len(self.store)
 
     def add(self, key: Key, parent: int) -> tuple[int, bool]:
         """The index of ``key``, adding it (with ``parent``) when new; and whether it was new."""
-        found = self.index.get(key)
-        if found is not None:
-            return found, False
-        i = len(self.keys)
-        self.index[key] = i
-        self.keys.append(key)
-        self.parent.append(parent)
-        return i, True
+        return self.store.add(key, parent)
 
     def class_id(self, cls: Hashable | None) -> int:
         if cls is None:
@@ -100,12 +102,10 @@ class StateGraph:
         return path[::-1]
 
     def stored_bytes(self) -> int:
-        """Bytes held per the structures above (keys, index, parents, edges)."""
+        """Bytes held per the structures above (the store's keys, index, parents; edges)."""
         import sys
 
-        total = sys.getsizeof(self.index) + sys.getsizeof(self.keys) + sys.getsizeof(self.parent)
-        total += sum(sys.getsizeof(k) for k in self.keys)
-        total += sum(sys.getsizeof(v) for v in self.index.values() if v > 256)  # boxed ints
+        total = self.store.stored_bytes()
         for arr in (
             self.edge_start,
             self.edge_dst,

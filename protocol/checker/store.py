@@ -1,0 +1,458 @@
+"""Visited-state stores: the explored keys numbered in discovery order, and parent pointers.
+
+Two stores share one interface (`StateStore`), so a `protocol.checker.graph.StateGraph`
+and every caller of it (traces, properties, liveness, Markov chains, export, symmetry) see
+the same state ids:
+
+* `ObjectStore` keeps every key as a Python object: a list of keys, a dict from key to id and
+  an ``array("q")`` of parents. About 150 bytes a state on the reference model of
+  `bench.checker` (the key object, a dict entry, a boxed id, a list slot).
+* `FlatStore` keeps no object per state. Keys are laid end to end in one ``bytearray``; an
+  open-addressing table of ``int32`` state ids (linear probing, at most half full) indexes
+  them by Python's own ``hash`` of the key, and a probe confirms a hit by comparing the stored
+  bytes (or the decoded key) with the key looked up, so a hash collision costs a probe, never
+  a wrong merge. Parents are an ``array("i")``. A `protocol.system.System` key is already a
+  packed ``bytes`` vector of fixed width (the COLLAPSE-style encoding of the system), so it is
+  stored as is: 46 bytes a state on the same model (32 of key, 4 of parent, 8 to 16 of
+  table; ``python -m bench checker`` measures both stores in one run).
+
+Which keys a `FlatStore` holds flat: ``bytes`` of the width of the first key when the first
+key is ``bytes`` (the System case; any other key, such as `protocol.checker.model.OVERFLOW`,
+is kept as an object in a small side table), otherwise every key, serialised with pickle into
+variable-length records (``array("q")`` offsets). A pickle is not canonical (two equal
+frozensets can pickle differently, ``1 == True``), so records are compared by decoding them
+and testing ``==``: the dedup semantics are exactly those of a dict (hash, then equality).
+
+The batch look-up `FlatStore.find_many` probes the table for many keys at once with numpy,
+and `FlatStore.extend` places many new keys at once: the breadth-first search's safety fast
+path collects the next keys of a run of states, asks once, and adds the new ones in
+discovery order with the parents the one-at-a-time search gives them, so ids, parents and
+the order in which states are labelled are the same. One key at a time (`get`, `add`: the
+full path with edges, partial-order reduction, callers of ``graph.index``) probes in Python,
+several times the cost of a dict look-up; in a batch a look-up costs about what one in a dict
+does.
+"""
+
+from __future__ import annotations
+
+import pickle
+import sys
+from array import array
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, Protocol, cast, overload
+
+import numpy as np
+import numpy.typing as npt
+
+from protocol.checker.model import Key
+
+__all__ = ["STORES", "FlatStore", "KeyIndex", "KeyList", "ObjectStore", "StateStore", "make_store"]
+
+STORES = ("object", "flat")
+"""The names `make_store` accepts."""
+
+_EMPTY = -1
+_MIN_SLOTS = 1 << 10
+_MAX_STATES = (1 << 31) - 2
+"""State ids are ``int32`` in the table and the parent array."""
+_REHASH_BLOCK = 1 << 13
+
+
+class StateStore(Protocol):
+    """What a `protocol.checker.graph.StateGraph` needs from its store."""
+
+    parent: array[int]
+
+    def __len__(self) -> int: ...
+
+    def add(self, key: Key, parent: int) -> tuple[int, bool]:
+        """The id of ``key``, adding it (with ``parent``) when new; and whether it was new."""
+        ...
+
+    def get(self, key: Key) -> int | None:
+        """The id of ``key``, or None when it was never added."""
+        ...
+
+    def key(self, i: int) -> Key:
+        """The key of state ``i``."""
+        ...
+
+    def stored_bytes(self) -> int:
+        """Bytes held by the store's structures."""
+        ...
+
+
+class ObjectStore:
+    """The keys as Python objects: a list, a dict from key to id, and parents."""
+
+    name = "object"
+
+    def __init__(self) -> None:
+        self.keys: list[Key] = []
+        self.index: dict[Key, int] = {}
+        self.parent = array("q")
+
+    def __len__(self) -> int:
+        return len(self.keys)
+
+    def add(self, key: Key, parent: int) -> tuple[int, bool]:
+        found = self.index.get(key)
+        if found is not None:
+            return found, False
+        i = len(self.keys)
+        self.index[key] = i
+        self.keys.append(key)
+        self.parent.append(parent)
+        return i, True
+
+    def get(self, key: Key) -> int | None:
+        return self.index.get(key)
+
+    def key(self, i: int) -> Key:
+        return self.keys[i]
+
+    def stored_bytes(self) -> int:
+        total = sys.getsizeof(self.index) + sys.getsizeof(self.keys) + sys.getsizeof(self.parent)
+        total += sum(sys.getsizeof(k) for k in self.keys)
+        return total + sum(sys.getsizeof(v) for v in self.index.values() if v > 256)
+
+
+class FlatStore:
+    """Keys in one byte array, an open-addressing ``int32`` index, parents in an int array.
+
+    ``hasher`` replaces Python's ``hash`` for the index (a test forces collisions with a
+    constant one); it must agree with equality as ``hash`` does.
+    """
+
+    name = "flat"
+
+    def __init__(self, *, hasher: Callable[[Key], int] = hash) -> None:
+        self._hash = hasher
+        self.data = bytearray()
+        self.parent = array("i")
+        self._count = 0
+        self._slots = _MIN_SLOTS
+        self._mask = _MIN_SLOTS - 1
+        self._table = array("i", [_EMPTY]) * _MIN_SLOTS
+        # Decided by the first key: its width when it is bytes (0: records, pickled).
+        self._width: int | None = None
+        self._offsets = array("q", [0])  # record mode: record i is data[off[i]:off[i + 1]]
+        self._odd: dict[int, Key] = {}  # fixed mode: keys that are not bytes of the width
+        self._odd_index: dict[Key, int] = {}
+
+    def __len__(self) -> int:
+        return self._count
+
+    # -- reading ---------------------------------------------------------------------------
+    def key(self, i: int) -> Key:
+        if not 0 <= i < self._count:
+            if -self._count <= i < 0:
+                i += self._count
+            else:
+                raise IndexError(f"state {i} out of range (0..{self._count - 1})")
+        w = self._width
+        if w:
+            if self._odd and i in self._odd:
+                return self._odd[i]
+            return bytes(self.data[i * w : (i + 1) * w])
+        off = self._offsets
+        return pickle.loads(self.data[off[i] : off[i + 1]])  # type: ignore[no-any-return]
+
+    def _same(self, i: int, key: Key) -> bool:
+        w = self._width
+        if w:
+            return self.data[i * w : (i + 1) * w] == cast(bytes, key)
+        off = self._offsets
+        return bool(pickle.loads(self.data[off[i] : off[i + 1]]) == key)
+
+    def get(self, key: Key) -> int | None:
+        w = self._width
+        if w and type(key) is bytes and len(key) == w:  # the common case, inlined
+            table, mask, data = self._table, self._mask, self.data
+            slot = self._hash(key) & mask
+            i = table[slot]
+            while i != _EMPTY:
+                o = i * w
+                if data[o : o + w] == key:
+                    return i
+                slot = (slot + 1) & mask
+                i = table[slot]
+            return None
+        if w is None:
+            return None
+        if w:
+            return self._odd_index.get(key)
+        return self._probe(key)[0]
+
+    def _probe(self, key: Key) -> tuple[int | None, int]:
+        """The id of ``key`` (None if absent) and the slot where the probe stopped."""
+        table, mask = self._table, self._mask
+        slot = self._hash(key) & mask
+        while True:
+            i = table[slot]
+            if i == _EMPTY:
+                return None, slot
+            if self._same(i, key):
+                return i, slot
+            slot = (slot + 1) & mask
+
+    # -- adding ----------------------------------------------------------------------------
+    def add(self, key: Key, parent: int) -> tuple[int, bool]:
+        w = self._width
+        if w and type(key) is bytes and len(key) == w:  # the common case, inlined
+            table, mask, data = self._table, self._mask, self.data
+            slot = self._hash(key) & mask
+            i = table[slot]
+            while i != _EMPTY:
+                o = i * w
+                if data[o : o + w] == key:
+                    return i, False
+                slot = (slot + 1) & mask
+                i = table[slot]
+            return self._append(key, parent, slot), True
+        if w is None:
+            self._width = w = len(key) if type(key) is bytes and key else 0
+            if w:
+                return self.add(key, parent)
+        if w:  # not bytes of the width: kept aside
+            found = self._odd_index.get(key)
+            if found is not None:
+                return found, False
+            i = self._count
+            self._odd_index[key] = i
+            self._odd[i] = key
+            self.data += bytes(w)
+            self.parent.append(parent)
+            self._count = i + 1
+            self._grow_to(i + 1)
+            return i, True
+        found, slot = self._probe(key)
+        if found is not None:
+            return found, False
+        return self._append(key, parent, slot), True
+
+    def extend(self, keys: Sequence[Key], parents: Sequence[int]) -> int:
+        """Add ``keys``, distinct and known to be absent (`find_many` said so), with their
+        ``parents``; the id of the first (ids follow in order)."""
+        first = self._count
+        w = self._width
+        if not w or len(keys) < 16 or not all(type(k) is bytes and len(k) == w for k in keys):
+            for key, parent in zip(keys, parents, strict=True):
+                self.add(key, parent)
+            return first
+        count = first + len(keys)
+        self._grow_to(count)
+        self.data += b"".join(keys)  # type: ignore[arg-type]
+        self.parent.extend(parents)
+        hashes = np.fromiter(map(self._hash, keys), np.int64, len(keys))
+        table = np.frombuffer(self._table, dtype=np.int32)
+        _place(table, hashes & self._mask, np.arange(first, count, dtype=np.int64), self._mask)
+        del table
+        self._count = count
+        return first
+
+    def truncate(self, count: int) -> None:
+        """Forget every state from ``count`` on (an interrupted batch keeps what it labelled)."""
+        if count >= self._count:
+            return
+        w = self._width
+        if w:
+            del self.data[count * w :]
+        elif w == 0:
+            del self.data[self._offsets[count] :]
+            del self._offsets[count + 1 :]
+        del self.parent[count:]
+        for i in [i for i in self._odd if i >= count]:
+            del self._odd_index[self._odd.pop(i)]
+        self._count = count
+        self._rehash(self._slots)
+
+    def _append(self, key: Key, parent: int, slot: int) -> int:
+        i = self._count
+        if self._width:
+            self.data += cast(bytes, key)
+        else:
+            self.data += pickle.dumps(key, protocol=5)
+            self._offsets.append(len(self.data))
+        self._table[slot] = i
+        self.parent.append(parent)
+        self._count = i + 1
+        if 2 * self._count > self._slots:
+            self._grow_to(self._count)
+        return i
+
+    def _grow_to(self, count: int) -> None:
+        """Make room in the table for ``count`` states (at most half full)."""
+        if count > _MAX_STATES:
+            raise OverflowError(f"a flat store holds at most {_MAX_STATES:,} states")
+        slots = self._slots
+        while 2 * count > slots:
+            slots *= 2
+        if slots != self._slots:
+            self._rehash(slots)
+
+    def _rehash(self, slots: int) -> None:
+        """Rebuild the table with ``slots`` slots from the stored keys, a block at a time (so
+        the keys made to hash them never all exist at once)."""
+        mask = slots - 1
+        self._table = array("i", [_EMPTY]) * slots
+        self._slots, self._mask = slots, mask
+        table = np.frombuffer(self._table, dtype=np.int32)
+        w = self._width
+        for start in range(0, self._count, _REHASH_BLOCK):
+            stop = min(self._count, start + _REHASH_BLOCK)
+            if w and not self._odd:
+                blob = bytes(self.data[start * w : stop * w])
+                ids = list(range(start, stop))
+                keys: list[Key] = [blob[o : o + w] for o in range(0, len(blob), w)]
+            else:
+                ids = [i for i in range(start, stop) if i not in self._odd]
+                keys = [self.key(i) for i in ids]
+            hashes = np.fromiter(map(self._hash, keys), np.int64, len(keys))
+            _place(table, hashes & mask, np.array(ids, dtype=np.int64), mask)
+        del table
+
+    # -- many at once ----------------------------------------------------------------------
+    def find_many(self, keys: Sequence[Key]) -> npt.NDArray[np.int64]:
+        """The id of each key, or -1 for a key not stored (numpy probes on bytes keys)."""
+        w = self._width
+        if not w or len(keys) < 16:
+            return np.array([_EMPTY if (j := self.get(k)) is None else j for k in keys], np.int64)
+        flat = [type(k) is bytes and len(k) == w for k in keys]
+        if not all(flat):
+            out = np.full(len(keys), _EMPTY, dtype=np.int64)
+            where = np.flatnonzero(flat)
+            out[where] = self.find_many([keys[n] for n in where.tolist()])
+            for n, (k, f) in enumerate(zip(keys, flat, strict=True)):
+                if not f:
+                    out[n] = self._odd_index.get(k, _EMPTY)
+            return out
+        n = len(keys)
+        hashes = np.fromiter(map(self._hash, keys), np.int64, n)
+        query = _columns(np.frombuffer(b"".join(keys), dtype=np.uint8).reshape(n, w))  # type: ignore[arg-type]
+        table = np.frombuffer(self._table, dtype=np.int32)
+        stored = _columns(np.frombuffer(self.data, dtype=np.uint8).reshape(-1, w))
+        result = np.full(n, _EMPTY, dtype=np.int64)
+        pending = np.arange(n)
+        slot = hashes & self._mask
+        while pending.size:
+            ids = np.take(table, slot)
+            full = ids != _EMPTY
+            if not full.all():
+                pending, ids, slot = pending[full], ids[full], slot[full]
+            same = _same_rows(stored, ids, query, pending)
+            result[pending[same]] = ids[same]
+            differ = ~same
+            pending, slot = pending[differ], (slot[differ] + 1) & self._mask
+        del table, stored
+        return result
+
+    # -- accounting ------------------------------------------------------------------------
+    def stored_bytes(self) -> int:
+        total = sys.getsizeof(self.data) + sys.getsizeof(self.parent) + sys.getsizeof(self._table)
+        total += sys.getsizeof(self._offsets)
+        if self._odd:
+            total += sys.getsizeof(self._odd) + sys.getsizeof(self._odd_index)
+            total += sum(sys.getsizeof(k) for k in self._odd.values())
+        return total
+
+
+def _columns(raw: npt.NDArray[np.uint8]) -> npt.NDArray[np.generic]:
+    """Rows of bytes as the fewest columns to compare: 8-byte or 4-byte words when the width
+    allows, else one opaque (void) value a row."""
+    w = raw.shape[1]
+    if w % 8 == 0:
+        return raw.view(np.uint64)
+    if w % 4 == 0:
+        return raw.view(np.uint32)
+    return raw.view(np.dtype((np.void, w)))
+
+
+def _same_rows(
+    stored: npt.NDArray[np.generic],
+    ids: npt.NDArray[np.integer[Any]],
+    query: npt.NDArray[np.generic],
+    rows: npt.NDArray[np.integer[Any]],
+) -> npt.NDArray[np.bool_]:
+    """Whether stored row ``ids[k]`` equals query row ``rows[k]``, for every k."""
+    a, b = np.take(stored, ids, axis=0), np.take(query, rows, axis=0)
+    same: npt.NDArray[np.bool_] = a[:, 0] == b[:, 0]
+    for c in range(1, a.shape[1]):
+        same &= a[:, c] == b[:, c]
+    return same
+
+
+def _place(
+    table: npt.NDArray[np.int32], slot: npt.NDArray[np.int64], ids: npt.NDArray[np.int64], mask: int
+) -> None:
+    """Put ``ids`` in ``table`` from their home ``slot``s on, linear probing, vectorised."""
+    while ids.size:
+        free = table[slot] == _EMPTY
+        # Of the ids wanting one free slot, the first (lowest id: insertion order) takes it.
+        cand = np.flatnonzero(free)
+        first = cand[np.unique(slot[cand], return_index=True)[1]]
+        table[slot[first]] = ids[first]
+        rest = np.ones(ids.size, dtype=bool)
+        rest[first] = False
+        ids, slot = ids[rest], (slot[rest] + 1) & mask
+
+
+class KeyList(Sequence[Key]):
+    """The keys of a store as a read-only sequence, ``graph.keys[i]`` (decoded on access)."""
+
+    def __init__(self, store: StateStore) -> None:
+        self._store = store
+
+    def __len__(self) -> int:
+        return len(self._store)
+
+    @overload
+    def __getitem__(self, i: int) -> Key: ...
+
+    @overload
+    def __getitem__(self, i: slice) -> list[Key]: ...
+
+    def __getitem__(self, i: int | slice) -> Key | list[Key]:
+        if isinstance(i, slice):
+            return [self._store.key(j) for j in range(*i.indices(len(self._store)))]
+        return self._store.key(i)
+
+    def __iter__(self) -> Iterator[Key]:
+        key = self._store.key
+        for i in range(len(self._store)):
+            yield key(i)
+
+
+class KeyIndex:
+    """Key to id of a store, as much of a read-only dict as callers use."""
+
+    def __init__(self, store: StateStore) -> None:
+        self._store = store
+
+    def __len__(self) -> int:
+        return len(self._store)
+
+    def get(self, key: Key, default: int | None = None) -> int | None:
+        found = self._store.get(key)
+        return default if found is None else found
+
+    def __getitem__(self, key: Key) -> int:
+        found = self._store.get(key)
+        if found is None:
+            raise KeyError(key)
+        return found
+
+    def __contains__(self, key: object) -> bool:
+        try:
+            return self._store.get(key) is not None
+        except TypeError:  # unhashable: never a key
+            return False
+
+
+def make_store(name: str) -> ObjectStore | FlatStore:
+    """The store called ``name`` (one of `STORES`)."""
+    if name == "object":
+        return ObjectStore()
+    if name == "flat":
+        return FlatStore()
+    raise ValueError(f"unknown state store {name!r} (have: {', '.join(STORES)})")
