@@ -40,7 +40,7 @@ MODELS = [
     "coins -n 3",
     "ringsize -n 3",
     "election -n 3 --network unordered",
-    "token-ring -n 3 --network lossy,capacity=2",
+    "token-ring -n 4",
     "flip ring",
 ]
 
