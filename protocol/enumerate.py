@@ -247,13 +247,21 @@ def configurations(
     --------
     >>> [str(t) for t in configurations(3, "F,B", loops_only=True)]
     ['0.F-1.B 0.B-2.F 1.F-2.B']
+    >>> list(configurations(6, trees=True, loops_only=True))
+    []
     """
     subset = _check(n, ports)
+    if trees and loops_only:  # a tree has no cycle, so no loop
+        return
+    examined = 0
     for graph in _graph_stream(n, len(subset)):
         if trees and graph.number_of_edges() != n - 1:
             continue
         layout = _Layout.of(graph)
         for labels in layout.assignments(subset):
+            examined += 1
+            if examined % 1024 == 0:  # filters may pass over many before the next yield
+                checkpoint(examined, unit="assignments examined")
             if not layout.is_orbit_minimum(labels):
                 continue
             topology = layout.topology(n, labels)

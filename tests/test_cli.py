@@ -78,3 +78,18 @@ def test_bad_input_is_one_line_and_exit_2(
     code, out, err = run(capsys, *argv)
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and err.startswith("rolltrack: error: ") and needle in err
+
+
+def test_loops_among_trees_are_none_at_once(capsys: pytest.CaptureFixture[str]) -> None:
+    # found by the CLI fuzz suite: the listing examined every tree of 6 modules (minutes, with
+    # no line to show for it) before printing nothing; a tree has no cycle, so no loop
+    code, out, _ = run(capsys, "topologies", "-n", "6", "--loops-only", "--trees")
+    assert code == 0 and out == ""
+
+
+def test_a_filtered_listing_stops_at_its_budget() -> None:
+    from protocol.enumerate import configurations
+    from protocol.guard import BudgetError, Guard, guarded
+
+    with guarded(Guard(max_seconds=0.0)), pytest.raises(BudgetError):
+        next(configurations(6, loops_only=True), None)  # nothing passes for many assignments
