@@ -32,7 +32,7 @@ __all__ = ["Bounds", "Discovery", "Exploration", "Result", "explore"]
 SYMMETRY_CHECKS = 2000
 """Visited states on which every property is compared across the whole orbit (then 1 in 97)."""
 
-STORE = "flat"
+STORE = "object"
 """The state store `explore` uses unless told (`protocol.checker.store`: ``object``, ``flat``)."""
 
 CHUNK = 2048

@@ -318,8 +318,8 @@ class FlatStore:
         w = self._width
         if not w or len(keys) < 16:
             return np.array([_EMPTY if (j := self.get(k)) is None else j for k in keys], np.int64)
-        flat = [type(k) is bytes and len(k) == w for k in keys]
-        if not all(flat):
+        if set(map(type, keys)) != {bytes} or set(map(len, cast("list[bytes]", keys))) != {w}:
+            flat = [type(k) is bytes and len(k) == w for k in keys]
             out = np.full(len(keys), _EMPTY, dtype=np.int64)
             where = np.flatnonzero(flat)
             out[where] = self.find_many([keys[n] for n in where.tolist()])
@@ -329,9 +329,9 @@ class FlatStore:
             return out
         n = len(keys)
         hashes = np.fromiter(map(self._hash, keys), np.int64, n)
-        query = _columns(np.frombuffer(b"".join(keys), dtype=np.uint8).reshape(n, w))  # type: ignore[arg-type]
+        query = _words(np.frombuffer(b"".join(keys), dtype=np.uint8).reshape(n, w))  # type: ignore[arg-type]
         table = np.frombuffer(self._table, dtype=np.int32)
-        stored = _columns(np.frombuffer(self.data, dtype=np.uint8).reshape(-1, w))
+        stored = _words(np.frombuffer(self.data, dtype=np.uint8).reshape(-1, w))
         result = np.full(n, _EMPTY, dtype=np.int64)
         pending = np.arange(n)
         slot = hashes & self._mask
@@ -357,28 +357,38 @@ class FlatStore:
         return total
 
 
-def _columns(raw: npt.NDArray[np.uint8]) -> npt.NDArray[np.generic]:
-    """Rows of bytes as the fewest columns to compare: 8-byte or 4-byte words when the width
-    allows, else one opaque (void) value a row."""
-    w = raw.shape[1]
-    if w % 8 == 0:
-        return raw.view(np.uint64)
-    if w % 4 == 0:
-        return raw.view(np.uint32)
-    return raw.view(np.dtype((np.void, w)))
+def _words(raw: npt.NDArray[np.uint8]) -> npt.NDArray[Any]:
+    """Rows of bytes as rows of 8-byte words when the width allows (else the bytes)."""
+    return raw.view(np.uint64) if raw.shape[1] % 8 == 0 else raw
+
+
+def _columns(rows: npt.NDArray[Any]) -> list[npt.NDArray[Any]]:
+    """The columns to compare of some gathered `_words` rows: 8-byte words, the last one
+    overlapping the one before when the width is not a multiple of 8 (unaligned views; a
+    void dtype compares many times slower), single bytes below 8."""
+    n, w = rows.shape
+    if rows.dtype == np.uint64 or w < 8:
+        return [rows[:, c] for c in range(w)]
+    offsets = [*range(0, w - 7, 8), w - 8]
+    if n == 0:
+        return [np.zeros(0, dtype=np.uint64) for _ in offsets]
+    flat = rows.reshape(-1)
+    return [np.ndarray((n,), dtype=np.uint64, buffer=flat, offset=o, strides=(w,)) for o in offsets]
 
 
 def _same_rows(
-    stored: npt.NDArray[np.generic],
+    stored: npt.NDArray[Any],
     ids: npt.NDArray[np.integer[Any]],
-    query: npt.NDArray[np.generic],
+    query: npt.NDArray[Any],
     rows: npt.NDArray[np.integer[Any]],
 ) -> npt.NDArray[np.bool_]:
-    """Whether stored row ``ids[k]`` equals query row ``rows[k]``, for every k."""
-    a, b = np.take(stored, ids, axis=0), np.take(query, rows, axis=0)
-    same: npt.NDArray[np.bool_] = a[:, 0] == b[:, 0]
-    for c in range(1, a.shape[1]):
-        same &= a[:, c] == b[:, c]
+    """Whether stored row ``ids[k]`` equals query row ``rows[k]``, for every k (both as
+    `_words`; gathered first, so numpy copies only the rows it compares)."""
+    a = _columns(np.take(stored, ids, axis=0))
+    b = _columns(np.take(query, rows, axis=0))
+    same: npt.NDArray[np.bool_] = a[0] == b[0]
+    for x, y in zip(a[1:], b[1:], strict=True):
+        same &= x == y
     return same
 
 
