@@ -12,6 +12,7 @@ import pytest
 
 from protocol.checker import explore
 from protocol.checker.model import OVERFLOW
+from protocol.checker.properties import Property
 from protocol.checker.reduce import Abstracted, Scheduled
 from protocol.system import System
 from tests.quality.test_partial_order import build
@@ -26,17 +27,29 @@ MODELS = [
     "ringsize -n 3",
     "ac -n 3",
     "election -n 3 --network unordered",
-    "token-ring -n 3 --network lossy,capacity=2",
 ]
+
+
+def _lossy_token_ring() -> tuple[System, list[Property]]:
+    """A token ring on lossy links of capacity 2 (built directly: the registered token ring
+    fixes its own links, and refuses --network since issue 16; before, the flag was dropped
+    silently and this case ran on reliable links)."""
+    from protocol.network import Network, Overflow
+    from specs.toys import TokenPasser, ring
+
+    n = 3
+    net = Network(lossy=True, capacity=2, overflow=Overflow.DROP)
+    system = System(ring(n), TokenPasser(), network=net, initial=[(True,) + (False,) * (n - 1)])
+    return system, []
 
 
 def _keys(system: System, key: object) -> list[object]:
     return [k for _, branches in system.successors(key) for _, k in branches]
 
 
-@pytest.mark.parametrize("argv", MODELS)
+@pytest.mark.parametrize("argv", [*MODELS, "lossy token ring"])
 def test_next_keys_are_the_keys_of_successors(argv: str) -> None:
-    system, props = build(argv)
+    system, props = _lossy_token_ring() if argv == "lossy token ring" else build(argv)
     exp = explore(system, props)
     fast = 0
     for key in exp.graph.keys:
