@@ -117,8 +117,9 @@ def test_a_failing_cell_is_recorded_and_run_again_on_resume(client: Any, tmp_pat
     summary = run_sweep(sweep, tmp_path / "out", client=client)
     assert (summary.ok, summary.failed) == (2, 2)
     errors = [r["error"] for r in read_rows(tmp_path / "out") if r["status"] == "error"]
-    assert errors == ["RuntimeError: calibrate cell 1 fails as asked"] * 1 + [
-        "RuntimeError: calibrate cell 2 fails as asked"
+    assert sorted(errors) == [  # in the order they finished, on either worker
+        "RuntimeError: calibrate cell 1 fails as asked",
+        "RuntimeError: calibrate cell 2 fails as asked",
     ]
     assert run_sweep(sweep, tmp_path / "out", client=client).skipped == 2
 
