@@ -168,11 +168,6 @@ class Config:
                 out[name] = str(value) if isinstance(value, Path) else value
         return out
 
-    def changed(self) -> dict[str, Any]:
-        """The fields that differ from their defaults."""
-        default = {f.name: f.default for f in dataclasses.fields(self)}
-        return {k: v for k, v in self.to_mapping().items() if default.get(k) != v}
-
 
 def options_of(cls: type[Config]) -> dict[str, tuple[type, bool, Any, Option]]:
     """Each field of ``cls``: scalar type, optional, default and `Option` (for adapters)."""

@@ -30,7 +30,7 @@ protocol.config.ConfigError: [options] of loop: modules needs an integer, got 's
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Self
 
 from protocol.config import ConfigError, dump_toml
@@ -73,10 +73,6 @@ class RunConfig:
             "options": self.options.to_mapping(),
             "check": self.check.to_mapping(),
         }
-
-    def but(self, **changes: Any) -> RunConfig:
-        """This run with some of the model's options changed."""
-        return replace(self, options=replace(self.options, **changes))
 
     def build(self) -> Built:
         """The model of this run, with its properties (`specs.registry.build`)."""
