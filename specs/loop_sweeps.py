@@ -3,10 +3,12 @@
 Too heavy for CI in full. The sweeps ``docs/findings.md`` shows are sweep files
 (``sweeps/timeout_table.toml``, ``loop_verdicts_n6.toml``, ``loop_verdicts_n8.toml``,
 ``ac_two_modules.toml``, ``ac_pass_n3.toml``) whose results are committed in
-``results/sweeps/NAME``; ``python -m specs.loop_sweeps table|verdicts|ac`` runs them (one cell at
+``results/sweeps/NAME``; ``python -m sweep.findings table|verdicts|ac`` runs them (one cell at
 a time, resuming: what is committed is not run again) and prints what the findings show, and
 ``tests/sweep/test_findings_tables.py`` checks the committed numbers against those files.
-``python -m specs.loop_sweeps charts`` writes the findings' counterexamples to ``docs/loop/``.
+``python -m sweep.findings charts`` writes the findings' counterexamples to ``docs/loop/``
+(`write_charts`). This module runs no sweep itself: the sweep package drives it, not the
+other way round.
 
 - `smallest_timeout`: the smallest ``T`` with no false loop from power-up over every
   FRONT/BACK configuration of ``n`` modules (fixed reading), found by the checker;
@@ -279,77 +281,3 @@ def write_charts(folder: Path) -> list[Path]:
         text.write_text(render_text(system, trace, title=title) + "\n")
         written.append(text)
     return written
-
-
-ROOT = Path(__file__).resolve().parents[1]
-SWEEP_FILES = ROOT / "sweeps"
-RESULTS = ROOT / "results" / "sweeps"
-"""The sweep files of the findings and their committed results (``results/sweeps/NAME``)."""
-
-VERDICT_SWEEPS = {6: "loop_verdicts_n6", 8: "loop_verdicts_n8"}
-"""The module counts whose verdicts are a sweep file (the others are computed here)."""
-
-
-def run_sweep_file(name: str, *, delay: int | None = None) -> list[dict[str, Any]]:
-    """Run what is not yet answered of ``sweeps/NAME.toml`` (its cells at ``delay`` only,
-    when given) into ``results/sweeps/NAME``, one cell at a time in this process; its rows.
-
-    The same as ``rolltrack sweep run sweeps/NAME.toml --out results/sweeps/NAME --workers 0``:
-    the committed cells are skipped, so this prints the committed numbers at once."""
-    from sweep.runner import run_sweep
-    from sweep.store import read_rows
-    from sweep.sweepfile import parse
-
-    path = SWEEP_FILES / f"{name}.toml"
-    sweep = parse(path.read_text(), name=f"sweeps/{path.name}")  # as the results record it
-    cells = [c for c in sweep.cells() if delay is None or c.config.get("delay") == delay]
-    run_sweep(sweep, RESULTS / name, workers=0, cells=cells)
-    keys = {c.key for c in cells}
-    return [r for r in read_rows(RESULTS / name) if r["key"] in keys]
-
-
-def _print_verdicts(n: int, delay: int) -> None:
-    """``verdicts``' counts, from the sweep file of ``n`` modules when there is one."""
-    if n not in VERDICT_SWEEPS:
-        for name, counts in verdicts(n, delay).items():
-            print(f"{name}: {sum(counts.values())} {dict(sorted(counts.items()))}")
-        return
-    from sweep.studies import READING_NAMES
-
-    rows = [r for r in run_sweep_file(VERDICT_SWEEPS[n], delay=delay) if r["status"] == "ok"]
-    seen = {r["configuration"]: str(r["kind"]) for r in rows}
-    kinds = Counter(seen.values())
-    print(f"configurations: {sum(kinds.values())} {dict(sorted(kinds.items()))}")
-    for reading, name in READING_NAMES.items():
-        mine = [r for r in rows if r["reading"] == reading]
-        right = Counter(dict.fromkeys(kinds, 0))
-        right.update(str(r["kind"]) for r in mine if r["right"])
-        print(f"{name}: {sum(right.values())} of {len(mine)} {dict(sorted(right.items()))}")
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m specs.loop_sweeps table|verdicts [N D]|ac|charts [FOLDER]``: print the
-    sweeps for the findings (from their sweep files, resuming into results/sweeps)."""
-    from sweep.report import render
-    from sweep.studies import get
-
-    what = list(argv if argv is not None else sys.argv[1:]) or ["table"]
-    if what[0] == "table":
-        print(render(get("timeout-table"), run_sweep_file("timeout_table")))
-    elif what[0] == "verdicts":
-        n, d = (int(x) for x in what[1:3]) if len(what) >= 3 else (6, 2)
-        _print_verdicts(n, d)
-    elif what[0] == "charts":
-        for path in write_charts(Path(what[1] if len(what) > 1 else "docs/loop")):
-            print(path)
-    elif what[0] == "ac":  # the three-module pass is hours: see docs/findings.md, Sweeps
-        for name in ("ac_two_modules", "ac_pass_n3"):
-            print(render(get("ac-pass"), run_sweep_file(name)), flush=True)
-    else:
-        print(f"unknown sweep {what[0]!r} (table, verdicts, ac, charts)", file=sys.stderr)
-        return 2
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,6 +1,6 @@
-"""Layering (issue 16): argparse only in the command-line layer, no import circle in sim/ or
-kinematics/ (`tests.test_no_import_circles` covers protocol/), and models built from typed
-configurations, the same from Python as from the command line.
+"""Layering (issue 16): argparse only in the command-line layer, and models built from typed
+configurations, the same from Python as from the command line (import circles:
+`tests.test_no_import_circles`, over every package).
 
 The command-line layer is ``sim/cli.py``, every ``commands`` package (``protocol/commands/``,
 ``specs/commands/``, ``sim/commands/``) and every ``commands.py`` module (``kinematics/``,
@@ -16,7 +16,6 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("protocol", "specs", "sim", "sweep", "kinematics")
-CIRCLE_FREE = ("sim", "kinematics")
 
 
 def _files() -> dict[str, Path]:
@@ -60,39 +59,6 @@ def test_only_the_cli_layer_imports_argparse() -> None:
         if not _is_cli(path) and "argparse" in {n.split(".")[0] for n in _imported(module, path)}
     ]
     assert below == []
-
-
-def test_there_is_no_import_circle_in_sim_or_kinematics() -> None:
-    files = {m: p for m, p in _files().items() if m.split(".")[0] in CIRCLE_FREE}
-    edges = {m: {n for n in _imported(m, p) if n in files and n != m} for m, p in files.items()}
-    circles: list[list[str]] = []
-    index: dict[str, int] = {}
-    low: dict[str, int] = {}
-    stack: list[str] = []
-
-    def visit(v: str) -> None:  # Tarjan's strongly connected components
-        index[v] = low[v] = len(index)
-        stack.append(v)
-        for w in sorted(edges[v]):
-            if w not in index:
-                visit(w)
-                low[v] = min(low[v], low[w])
-            elif w in stack:
-                low[v] = min(low[v], index[w])
-        if low[v] == index[v]:
-            component = []
-            while True:
-                w = stack.pop()
-                component.append(w)
-                if w == v:
-                    break
-            if len(component) > 1:
-                circles.append(sorted(component))
-
-    for module in sorted(edges):
-        if module not in index:
-            visit(module)
-    assert circles == []
 
 
 def test_the_layering_rule_sees_an_argparse_import() -> None:

@@ -1,4 +1,4 @@
-"""No import circle runs through ``protocol/`` (issue 16).
+"""No import circle in any package: protocol/, specs/, sim/, sweep/, kinematics/ (issue 16).
 
 Every import of a file counts as an arrow, wherever it stands: at the top, inside a function,
 or under ``if TYPE_CHECKING:`` (a circle of annotations is still two modules that cannot be
@@ -77,12 +77,22 @@ def test_the_graph_sees_every_kind_of_import() -> None:
     assert "protocol/checker/model.py" in imports_of("specs/world.py")
 
 
-def test_no_circle_runs_through_protocol() -> None:
+def circles_of(graph: nx.DiGraph[str]) -> list[list[str]]:
+    """Every circle of the graph, as the sorted files of its strongly connected component."""
+    return sorted(sorted(c) for c in nx.strongly_connected_components(graph) if len(c) > 1)
+
+
+def test_no_circle_in_any_package() -> None:
     graph = import_graph()
     assert graph.number_of_nodes() > 150
-    circles = [
-        sorted(c)
-        for c in nx.strongly_connected_components(graph)
-        if len(c) > 1 and any(f.startswith("protocol/") for f in c)
-    ]
-    assert circles == []
+    assert {f.split("/")[0] for f in graph} == set(PACKAGES)
+    assert circles_of(graph) == []
+
+
+def test_a_function_local_import_back_up_is_a_circle() -> None:
+    """The check is not blind: one import back up, hidden in a function, closes a circle
+    (as ``specs.loop_sweeps`` importing ``sweep.runner`` inside ``main`` once did)."""
+    graph = import_graph()
+    graph.add_edge("specs/loop_sweeps.py", "sweep/runner.py")
+    assert "sweep/runner.py" in nx.descendants(graph, "specs/loop_sweeps.py")
+    assert any("specs/loop_sweeps.py" in c for c in circles_of(graph))

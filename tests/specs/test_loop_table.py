@@ -1,6 +1,6 @@
 """The sweeps committed in docs/findings.md (section Loop detection), re-derived on small cells.
 
-The full sweeps take tens of minutes (``python -m specs.loop_sweeps table|verdicts|ac``); these
+The full sweeps take tens of minutes (``python -m sweep.findings table|verdicts|ac``); these
 tests recompute the cheap cells and check the committed text agrees.
 """
 

@@ -256,3 +256,22 @@ def test_the_timeout_table_to_ten_modules_is_the_committed_sweep_s(name: str) ->
     assert derived and set(derived) <= set(committed)
     for cell, row in derived.items():
         assert committed[cell] == row, cell
+
+
+def test_the_findings_command_prints_the_committed_verdicts_and_refuses_bad_requests(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """``python -m sweep.findings verdicts 6 2`` prints the committed six-module counts at once
+    (nothing is run again); a malformed request is one line and exit code 2."""
+    from sweep.findings import main
+
+    if not (RESULTS / "loop_verdicts_n6").is_dir():
+        pytest.skip("results/sweeps/loop_verdicts_n6 is not committed")
+    assert main(["verdicts", "6", "2"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("configurations: 45 ")
+    assert lines[-1].startswith("fixed: 45 of 45 ")
+    for bad in (["verdicts", "6"], ["verdicts", "x", "2"], ["verdicts", "9", "2"], ["nope"]):
+        assert main(bad) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("rolltrack: ") and "\n" not in err
