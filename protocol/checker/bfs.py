@@ -13,7 +13,6 @@ import time
 from bisect import bisect_right
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -389,12 +388,16 @@ class _Run:
         assert self.fast is not None and self.flat is not None
         store, fast, model = self.flat, self.fast, self.model
         sym = self.symmetry is not None
-        lists: list[list[Key]] = []
+        uniform = store.uniform  # every stored key is bytes: none is OVERFLOW
+        # The next keys of the run end to end; ends[k]: how many states i .. i + k have. No
+        # list per state outlives its state (holding them all makes the collector run).
+        candidates: list[Key] = []
+        ends: list[int] = []
+        add, mark = candidates.extend, ends.append
         stuck: list[int] = []  # states with no successor (terminal), in order
-        for s in range(i, end):
-            key = store.key(s)
-            if key == OVERFLOW:
-                lists.append([])
+        for s, key in enumerate(store.keys_between(i, end), i):
+            if not uniform and key == OVERFLOW:
+                mark(len(candidates))
                 continue
             nexts = fast(key)
             if nexts is None:  # the model declines for this state: every branch, in order
@@ -404,18 +407,20 @@ class _Run:
                     stuck.append(s)
             elif not nexts:
                 stuck.append(s)
-            lists.append([canon(k) for k in nexts] if sym else nexts)
-        lengths = list(map(len, lists))
-        candidates = list(chain.from_iterable(lists))
+            add(map(canon, nexts) if sym else nexts)
+            mark(len(candidates))
         missing = np.flatnonzero(store.find_many(candidates) < 0)
         new_keys: list[Key] = []
         new_parents: list[int] = []
         if missing.size:
-            owners = np.repeat(np.arange(i, end), lengths)[missing].tolist()
-            missed = [candidates[m] for m in missing.tolist()]
-            first = dict(zip(reversed(missed), reversed(owners), strict=True))
-            new_keys = list(dict.fromkeys(missed))  # first occurrences, in order
-            new_parents = [first[k] for k in new_keys]
+            at = missing.tolist()
+            missed = [candidates[m] for m in at]
+            # The first occurrence of each missed key, in order, and the state it came from.
+            first = dict(zip(reversed(missed), reversed(at), strict=True))
+            order = np.sort(np.fromiter(first.values(), np.int64, len(first)))
+            new_keys = [candidates[m] for m in order.tolist()]
+            owners = np.searchsorted(np.asarray(ends, dtype=np.int64), order, side="right")
+            new_parents = (owners + i).tolist()
         done = end
         if max_states is not None and len(store) + len(new_keys) >= max_states:
             # The one-at-a-time search stops before the first state s with len(graph) >=
@@ -435,7 +440,7 @@ class _Run:
                 del label[j:]
             raise
         self.terminal.extend(s for s in stuck if s < done)
-        return done, sum(lengths[: done - i])
+        return done, ends[done - i - 1] if done > i else 0
 
     def expand(self, i: int, canon: Callable[[Key], Key]) -> int:
         if self.fast is not None:

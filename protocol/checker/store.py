@@ -56,6 +56,8 @@ _MIN_SLOTS = 1 << 10
 _MAX_STATES = (1 << 31) - 2
 """State ids are ``int32`` in the table and the parent array."""
 _REHASH_BLOCK = 1 << 13
+_TAIL = 128
+"""`FlatStore.find_many` probes in numpy while more keys than this are unresolved."""
 
 
 class StateStore(Protocol):
@@ -157,6 +159,20 @@ class FlatStore:
             return bytes(self.data[i * w : (i + 1) * w])
         off = self._offsets
         return pickle.loads(self.data[off[i] : off[i + 1]])  # type: ignore[no-any-return]
+
+    def keys_between(self, start: int, stop: int) -> list[Key]:
+        """The keys of states ``start .. stop - 1`` (one copy of their bytes when every key
+        is flat: `uniform`)."""
+        w = self._width
+        if not (w and not self._odd):
+            return [self.key(i) for i in range(start, stop)]
+        blob = bytes(self.data[start * w : stop * w])
+        return [blob[o : o + w] for o in range(0, len(blob), w)]
+
+    @property
+    def uniform(self) -> bool:
+        """Whether every stored key is ``bytes`` of one width (none kept aside, no records)."""
+        return bool(self._width) and not self._odd
 
     def _same(self, i: int, key: Key) -> bool:
         w = self._width
@@ -335,7 +351,7 @@ class FlatStore:
         result = np.full(n, _EMPTY, dtype=np.int64)
         pending = np.arange(n)
         slot = hashes & self._mask
-        while pending.size:
+        while pending.size > _TAIL:
             ids = np.take(table, slot)
             full = ids != _EMPTY
             if not full.all():
@@ -345,7 +361,22 @@ class FlatStore:
             differ = ~same
             pending, slot = pending[differ], (slot[differ] + 1) & self._mask
         del table, stored
+        # The last few keys of long probe chains, one at a time (cheaper than numpy calls).
+        for n, at in zip(pending.tolist(), slot.tolist(), strict=True):
+            result[n] = self._probe_fixed(cast(bytes, keys[n]), at)
         return result
+
+    def _probe_fixed(self, key: bytes, slot: int) -> int:
+        """The id of ``key`` (bytes of the width), probing from ``slot`` on; -1 if absent."""
+        table, mask, data, w = self._table, self._mask, self.data, cast(int, self._width)
+        i = table[slot]
+        while i != _EMPTY:
+            o = i * w
+            if data[o : o + w] == key:
+                return i
+            slot = (slot + 1) & mask
+            i = table[slot]
+        return _EMPTY
 
     # -- accounting ------------------------------------------------------------------------
     def stored_bytes(self) -> int:
@@ -395,16 +426,21 @@ def _same_rows(
 def _place(
     table: npt.NDArray[np.int32], slot: npt.NDArray[np.int64], ids: npt.NDArray[np.int64], mask: int
 ) -> None:
-    """Put ``ids`` in ``table`` from their home ``slot``s on, linear probing, vectorised."""
-    while ids.size:
-        free = table[slot] == _EMPTY
-        # Of the ids wanting one free slot, the first (lowest id: insertion order) takes it.
-        cand = np.flatnonzero(free)
-        first = cand[np.unique(slot[cand], return_index=True)[1]]
-        table[slot[first]] = ids[first]
+    """Put ``ids`` in ``table`` from their home ``slot``s on, linear probing, vectorised (the
+    last few, of the longest chains, one at a time)."""
+    while ids.size > _TAIL:
+        free = np.flatnonzero(table[slot] == _EMPTY)
+        # Of the ids wanting one free slot, one takes it: written in reverse, so the lowest
+        # (insertion order) is written last and wins; read back to see which did.
+        table[slot[free[::-1]]] = ids[free[::-1]]
         rest = np.ones(ids.size, dtype=bool)
-        rest[first] = False
+        rest[free[table[slot[free]] == ids[free]]] = False
         ids, slot = ids[rest], (slot[rest] + 1) & mask
+    for i, home in zip(ids.tolist(), slot.tolist(), strict=True):
+        at = home
+        while table[at] != _EMPTY:
+            at = (at + 1) & mask
+        table[at] = i
 
 
 class KeyList(Sequence[Key]):
