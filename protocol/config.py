@@ -44,6 +44,7 @@ import types
 import typing
 from collections.abc import Mapping
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 from typing import Any, Self
 
@@ -98,7 +99,13 @@ def option(
     return dataclasses.field(default=default, metadata={"option": meta})
 
 
-_SCALARS: dict[type, str] = {bool: "true or false", int: "an integer", float: "a number"}
+_SCALARS: dict[type, str] = {
+    bool: "true or false",
+    int: "an integer",
+    float: "a number",
+    tuple: "a list of text",
+    Fraction: "a fraction such as 1/10 or 0.1",
+}
 
 
 def _base(hint: Any) -> tuple[type, bool]:
@@ -108,9 +115,13 @@ def _base(hint: Any) -> tuple[type, bool]:
         rest = [a for a in args if a is not type(None)]
         if len(rest) != 1:
             raise TypeError(f"unsupported configuration type {hint!r}")
-        return rest[0], True
+        return _base(rest[0])[0], True
     if typing.get_origin(hint) is typing.Literal:
         return str, False
+    if typing.get_origin(hint) is tuple:
+        if args != (str, Ellipsis):
+            raise TypeError(f"unsupported configuration type {hint!r} (tuples are tuple[str, ...])")
+        return tuple, False
     return hint, False
 
 
@@ -164,8 +175,10 @@ class Config:
         out: dict[str, Any] = {}
         for name in self.fields():
             value = getattr(self, name)
-            if value is not None:
-                out[name] = str(value) if isinstance(value, Path) else value
+            if isinstance(value, tuple):
+                out[name] = list(value)
+            elif value is not None:
+                out[name] = str(value) if isinstance(value, Path | Fraction) else value
         return out
 
 
@@ -180,12 +193,30 @@ def _coerce(name: str, value: Any, kind: type) -> Any:
         value = float(value)
     if kind is Path and isinstance(value, str):
         value = Path(value)
+    if kind is Fraction:
+        value = _fraction(name, value)
+    if kind is tuple:
+        if not (isinstance(value, list | tuple) and all(isinstance(v, str) for v in value)):
+            raise ConfigError(f"{name} needs {_SCALARS[tuple]}, got {value!r}")
+        value = tuple(value)
     if (kind is int and isinstance(value, bool)) or not isinstance(value, kind):
         wanted = _SCALARS.get(kind, "text" if kind is str else kind.__name__)
         raise ConfigError(f"{name} needs {wanted}, got {value!r}")
     if isinstance(value, float) and not math.isfinite(value):
         raise ConfigError(f"{name} must be finite, got {value!r}")
     return value
+
+
+def _fraction(name: str, value: Any) -> Any:
+    """``value`` as an exact `Fraction`: text such as ``"1/10"`` or ``"0.1"``, an integer, or a
+    float read as the decimal it prints as (``0.1`` is 1/10)."""
+    if isinstance(value, bool) or not isinstance(value, str | int | float | Fraction):
+        return value  # refused by the type check, naming the field
+    try:
+        return Fraction(repr(value) if isinstance(value, float) else value)
+    except (ValueError, ZeroDivisionError, OverflowError):
+        shown = value[:40] if isinstance(value, str) else value
+        raise ConfigError(f"{name} needs {_SCALARS[Fraction]}, got {shown!r}") from None
 
 
 def _bounded(name: str, value: Any, meta: Option) -> None:

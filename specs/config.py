@@ -23,8 +23,10 @@ protocol.config.ConfigError: delay must be at most 64 (a message in flight carri
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
+from protocol.checker.properties import Property
 from protocol.config import Config, ConfigError, dump_toml, option
 from protocol.network import Network, NetworkError
 from protocol.topology import Topology
@@ -102,6 +104,12 @@ class CheckConfig(Config):
         choices=("none", "por"),
     )
     safety_only: bool = option(False, "check only the always, sometimes and deadlock properties")
+    properties: tuple[str, ...] | None = option(
+        None,
+        "check only the property NAME (repeatable; default: every property of the model)",
+        flag="--property",
+        metavar="NAME",
+    )
     max_states: int | None = option(None, "stop beyond K states", low=1, metavar="K")
     max_seconds: float | None = option(None, "stop beyond S seconds", metavar="S")
     max_memory: float | None = option(
@@ -114,6 +122,36 @@ class CheckConfig(Config):
     def validate(self) -> None:
         if self.max_seconds is not None and not self.max_seconds > 0:
             raise ConfigError(f"max_seconds must be positive, got {self.max_seconds}")
+        if self.properties is not None and not self.properties:
+            raise ConfigError("properties must name at least one property (or be left out)")
+
+    def select(self, properties: Sequence[Property], *, model: str = "the model") -> list[Property]:
+        """The properties this check decides, of a model's ``properties`` (in their order):
+        the named ones when ``properties`` is set, the safety ones under ``safety_only``.
+
+        A name the model does not have is refused with the names it has, and so is a named
+        liveness property under ``safety_only`` (it would be dropped without a word)."""
+        chosen = list(properties)
+        if self.properties is not None:
+            have = {p.name for p in chosen}
+            unknown = [name for name in self.properties if name not in have]
+            if unknown:
+                names = ", ".join(repr(p.name) for p in chosen)
+                raise ConfigError(
+                    f"properties names {unknown[0]!r}, which {model} does not have "
+                    f"(its properties: {names})"
+                )
+            wanted = set(self.properties)
+            chosen = [p for p in chosen if p.name in wanted]
+        if self.safety_only:
+            live = [p.name for p in chosen if p.kind.liveness]
+            if self.properties is not None and live:
+                raise ConfigError(
+                    f"properties names {live[0]!r}, a liveness property, and `safety_only` "
+                    "checks none"
+                )
+            chosen = [p for p in chosen if not p.kind.liveness]
+        return chosen
 
 
 def network_of(config: ModelConfig, default: Network | None = None) -> Network:

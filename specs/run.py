@@ -30,9 +30,10 @@ protocol.config.ConfigError: [options] of loop: modules needs an integer, got 's
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Self
 
+from protocol.checker import Bounds, Result, check
 from protocol.config import ConfigError, dump_toml
 from specs.config import CheckConfig, ModelConfig
 from specs.registry import Built, SpecError, build, get
@@ -47,6 +48,14 @@ class RunConfig:
     model: str
     options: ModelConfig = field(default_factory=ModelConfig)
     check: CheckConfig = field(default_factory=CheckConfig)
+
+    def __post_init__(self) -> None:
+        """The plain common fields (``RunConfig(model="loop")``, or a `ModelConfig` given
+        for any model) become the model's own configuration, its fields at their defaults."""
+        own = get(self.model).config
+        if type(self.options) is ModelConfig and own is not ModelConfig:
+            options = own.from_mapping(self.options.to_mapping(), where=f"options of {self.model}")
+            object.__setattr__(self, "options", options)
 
     @classmethod
     def from_mapping(cls, data: Any, *, where: str = "run") -> Self:
@@ -74,6 +83,26 @@ class RunConfig:
             "check": self.check.to_mapping(),
         }
 
-    def build(self) -> Built:
-        """The model of this run, with its properties (`specs.registry.build`)."""
-        return build(self.model, self.options, max_states=self.check.max_states)
+    def build(self, *, command: str = "check") -> Built:
+        """The model of this run (`specs.registry.build`), with the properties its check
+        decides (`CheckConfig.select`: the named ones, the safety ones under safety_only)."""
+        built = build(self.model, self.options, command=command, max_states=self.check.max_states)
+        chosen = self.check.select(built.properties, model=self.model)
+        return replace(built, properties=chosen)
+
+    def run(self, built: Built | None = None) -> Result:
+        """Check this run's model (``built``, when already built by `build`) as
+        ``rolltrack check`` does: its reductions and limits, the properties `build` chose."""
+        built = self.build() if built is None else built
+        limits = self.check
+        return check(
+            built.system,
+            built.properties,
+            symmetry=limits.symmetry,
+            reduction=limits.reduction,
+            bounds=Bounds(
+                max_states=limits.max_states,
+                max_seconds=limits.max_seconds,
+                max_memory_mb=limits.max_memory,
+            ),
+        )

@@ -150,7 +150,7 @@ def test_running_out_of_memory_anyway_is_exit_3_in_one_line(
     def exhausted(*args: object, **kwargs: object) -> None:
         raise MemoryError
 
-    monkeypatch.setattr("specs.commands.check.check", exhausted)
+    monkeypatch.setattr("specs.run.check", exhausted)
     code, _, err = run(capsys, "check", "mutex")
     assert code == 3 and err.count("\n") == 1 and "ran out of memory" in err
 

@@ -159,9 +159,9 @@ class PartialOrder:
         live = [p.name for p in properties if p.kind.liveness]
         if live:
             raise ReductionError(
-                "partial-order reduction preserves safety only (rolltrack check --safety-only "
-                "leaves the rest out), not eventually/stabilises under weak fairness: "
-                + ", ".join(repr(x) for x in live)
+                "partial-order reduction preserves safety only (rolltrack check --safety-only, "
+                "or --property NAME, leaves the rest out), not eventually/stabilises under weak "
+                "fairness: " + ", ".join(repr(x) for x in live)
             )
         self.system: Any = system
         from protocol.checker.reduce import Abstracted

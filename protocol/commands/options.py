@@ -26,14 +26,16 @@ Toy(size=2, fast=True)
 from __future__ import annotations
 
 import argparse
+import re
 from collections.abc import Collection, Mapping
+from fractions import Fraction
 from pathlib import Path
 from typing import Any, TypeVar
 
 from protocol.commands.guard import OptionError
 from protocol.config import Config, ConfigError, Option, options_of
 
-__all__ = ["add_options", "config_from", "flag_error", "flag_of"]
+__all__ = ["add_options", "config_from", "flag_error", "flag_of", "flagged"]
 
 C = TypeVar("C", bound=Config)
 
@@ -67,10 +69,15 @@ def add_options(
             continue
         if meta.metavar and not picks:
             extra["metavar"] = meta.metavar
+        if kind is tuple:  # repeatable; None when not typed (the field's default then)
+            parser.add_argument(
+                *flags, dest=name, action="append", default=None, help=meta.help, **extra
+            )
+            continue
         parser.add_argument(
             *flags,
             dest=name,
-            type=Path if kind is Path else kind,
+            type=Path if kind is Path else str if kind is Fraction else kind,
             default=default,
             help=meta.help,
             **extra,
@@ -87,19 +94,30 @@ def config_from(
     """The configuration of the parsed ``args``: the fields in ``given`` (typed on the command
     line; all, if None) over ``base`` (read from a file), over the defaults."""
     values = dict(base or {})
-    for name in options_of(cls):
+    for name, (kind, _, _, _) in options_of(cls).items():
+        typed = getattr(args, name, None)
+        if kind is tuple and typed is None:
+            continue  # a repeatable flag not typed: the file's values or the default
         if hasattr(args, name) and (given is None or name in given or name not in values):
-            values[name] = getattr(args, name)
+            values[name] = typed
     try:
         return cls(**values)
     except ConfigError as err:
         raise flag_error(cls, err) from None
 
 
-def flag_error(cls: type[Config], err: ConfigError) -> OptionError:
-    """``err`` with a leading field name replaced by its flag (for the command line)."""
-    text = str(err)
-    for name, (_, _, _, meta) in options_of(cls).items():
-        if text.startswith(name + " ") and meta.cli:
-            return OptionError(flag_of(name, meta) + text[len(name) :])
-    return OptionError(text)
+def flag_error(cls: type[Config], err: Exception) -> OptionError:
+    """``err`` said with flags (for the command line): a leading field name, and every field
+    name in backquotes (how the library names a field inside a sentence: ```safety_only```),
+    replaced by its flag."""
+    return OptionError(flagged(cls, str(err)))
+
+
+def flagged(cls: type[Config], text: str) -> str:
+    """``text`` with the field names of ``cls`` (leading, or in backquotes) as their flags."""
+    flags = {n: flag_of(n, meta) for n, (_, _, _, meta) in options_of(cls).items() if meta.cli}
+    for name, flag in flags.items():
+        if text.startswith(name + " "):
+            text = flag + text[len(name) :]
+            break
+    return re.sub(r"`(\w+)`", lambda m: flags.get(m[1], m[0]), text)

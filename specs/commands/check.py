@@ -26,10 +26,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from protocol.checker import Bounds, ReductionError, Result, SymmetryError, check, render_text
+from protocol.checker import ReductionError, Result, SymmetryError, render_text
 from protocol.checker.msc import write_msc
 from protocol.commands.guard import OptionError, check_outputs
-from protocol.commands.options import add_options, config_from
+from protocol.commands.options import add_options, config_from, flag_error
 from protocol.config import ConfigError, dump_toml, load_mapping
 from protocol.guard import Interrupted
 from protocol.network import NetworkError
@@ -37,7 +37,7 @@ from protocol.plan import PlanError
 from protocol.topology import TopologyError
 from specs.commands.models import add_model_options, model_config
 from specs.config import MAX_DEADLINE, MAX_TICKS, CheckConfig
-from specs.registry import Built, SpecError, build, get, models
+from specs.registry import Built, SpecError, get, models
 from specs.run import RunConfig
 
 __all__ = ["INPUT_ERRORS", "MAX_DEADLINE", "MAX_TICKS", "register"]
@@ -129,23 +129,13 @@ def _check(args: argparse.Namespace) -> int:
     trace: Path | None = getattr(args, "trace", None)
     args.format = getattr(args, "format", "text")
     check_outputs([("--trace", trace), ("--save-config", getattr(args, "save_config", None))])
-    built = build(args.spec, run.options, command="check", max_states=run.check.max_states)
-    args.run = run
-    if run.check.safety_only:
-        built.properties = [p for p in built.properties if not p.kind.liveness]
-    limits = run.check
     try:
-        result = check(
-            built.system,
-            built.properties,
-            symmetry=limits.symmetry,
-            reduction=limits.reduction,
-            bounds=Bounds(
-                max_states=limits.max_states,
-                max_seconds=limits.max_seconds,
-                max_memory_mb=limits.max_memory,
-            ),
-        )
+        built = run.build()
+    except ConfigError as err:  # a property selection the model does not have
+        raise flag_error(CheckConfig, err) from None
+    args.run = run
+    try:
+        result = run.run(built)
     except Interrupted as stop:
         print(_table(args, built, stop.partial))
         print(f"interrupted: the table above is partial, exit {INTERRUPTED}", file=sys.stderr)

@@ -4,14 +4,16 @@ flags and from Python; every refusal one line naming the field, exit 2."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from protocol.commands.guard import OptionError
 from protocol.config import ConfigError, load_mapping
 from sim.cli import main
-from specs.config import ModelConfig
+from specs.config import CheckConfig, ModelConfig
 from specs.election import ElectionConfig
 from specs.loop_models import LoopConfig
 from specs.registry import SpecError, build
@@ -146,3 +148,98 @@ def test_every_model_configuration_round_trips_through_its_mapping() -> None:
         assert spec.config.from_mapping(config.to_mapping()) == config, name
         run_ = RunConfig(model=name, options=config)
         assert RunConfig.from_mapping(run_.to_mapping()) == run_, name
+
+
+# -- property selection (CheckConfig.properties, --property) --------------------------------
+
+SOMETIMES = "a module declares a loop"
+SETTLED = "no false loop once settled"
+
+
+def test_a_run_checks_only_the_properties_it_names_from_python_and_the_command_line(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    chosen = RunConfig.from_mapping(
+        {"model": "loop", "options": {"modules": 3}, "check": {"properties": [SOMETIMES]}}
+    )
+    assert chosen.check.properties == (SOMETIMES,)
+    assert [p.name for p in chosen.build().properties] == [SOMETIMES]
+    assert len(RunConfig(model="loop").build().properties) == 4
+    result = chosen.run()
+    assert list(result.discoveries) == [SOMETIMES] and result.complete
+    saved = tmp_path / "run.toml"
+    code, out, _ = run(
+        capsys, "check", "loop", "-n", "3", "--property", SOMETIMES, "--format", "json",
+        "--save-config", str(saved),
+    )  # fmt: skip
+    data = json.loads(out)
+    assert code == 0 and list(data["properties"]) == [SOMETIMES]
+    assert data["config"]["check"]["properties"] == [SOMETIMES]
+    assert load_mapping(saved)["check"]["properties"] == [SOMETIMES]
+    code, again, _ = run(capsys, "check", "loop", "--config", str(saved), "--format", "json")
+    assert code == 0 and json.loads(again)["properties"] == data["properties"]
+
+
+def test_two_named_properties_keep_the_models_order() -> None:
+    chosen = CheckConfig(properties=(SOMETIMES, SETTLED))
+    model = build("loop")
+    assert [p.name for p in chosen.select(model.properties)] == [SETTLED, SOMETIMES]
+
+
+def test_selecting_only_safety_properties_lets_partial_order_reduction_run(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """POR is refused with liveness properties; naming the safety one alone is a check it
+    can reduce, with the verdict of the unreduced check."""
+    code, _, err = run(capsys, "check", "loop", "-n", "3", "--reduction", "por")
+    assert code == 2 and "preserves safety only" in err and "--property NAME" in err
+    verdicts = []
+    for extra in ([], ["--reduction", "por"]):
+        code, out, _ = run(
+            capsys, "check", "loop", "-n", "3", "--property", SOMETIMES, "--format", "json", *extra
+        )
+        assert code == 0
+        found = json.loads(out)["properties"]
+        verdicts.append({name: p["status"] for name, p in found.items()})
+    assert verdicts[0] == verdicts[1] == {SOMETIMES: "witnessed"}
+
+
+@pytest.mark.parametrize(
+    ("check", "python", "flags"),
+    [
+        ({"properties": ["nope"]}, "properties names 'nope', which loop does not have", None),
+        (
+            {"properties": [SETTLED], "safety_only": True},
+            f"properties names {SETTLED!r}, a liveness property, and `safety_only` checks none",
+            f"--property names {SETTLED!r}, a liveness property, and --safety-only checks none",
+        ),
+    ],
+)
+def test_a_selection_the_model_cannot_take_is_refused_by_name(
+    capsys: pytest.CaptureFixture[str], check: dict[str, Any], python: str, flags: str | None
+) -> None:
+    with pytest.raises(ConfigError) as err:
+        RunConfig.from_mapping({"model": "loop", "check": check}).build()
+    assert str(err.value).startswith(python)
+    argv = ["check", "loop"]
+    for name in check["properties"]:
+        argv += ["--property", name]
+    if check.get("safety_only"):
+        argv.append("--safety-only")
+    code, _, message = run(capsys, *argv)
+    said = flags or python.replace("properties", "--property", 1)
+    assert code == 2 and message.startswith(f"rolltrack: error: {said}")
+    assert message.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    ("value", "said"),
+    [
+        ([], "properties must name at least one property"),
+        ("a module declares a loop", "properties needs a list of text, got 'a module"),
+        ([1], "properties needs a list of text, got [1]"),
+    ],
+)
+def test_a_malformed_property_list_is_refused_naming_the_field(value: Any, said: str) -> None:
+    with pytest.raises(ConfigError, match=re.escape(said)):
+        CheckConfig.from_mapping({"properties": value})
