@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from protocol.checker.graph import StateGraph
+from protocol.checker.graph import EdgeColumns, StateGraph
 from protocol.checker.model import OVERFLOW, Key, Model, Successors
 from protocol.checker.por import PartialOrder
 from protocol.checker.properties import Kind, Property
@@ -284,7 +284,9 @@ class _Run:
         self.fast: Callable[[Key], list[Key] | None] | None = found if usable else None
         self.flat = graph.store if isinstance(graph.store, FlatStore) else None
         self.objects = graph.store if isinstance(graph.store, ObjectStore) else None
-        self.batched = self.fast is not None and self.flat is not None
+        # The flat store expands runs of states and looks their next keys up in a batch,
+        # except through a reduction (its proviso asks for ids one key at a time).
+        self.batched = self.flat is not None and reduction is None
         self.discoveries: dict[str, Discovery] = {}
         self.labels = {
             p.name: bytearray() for p in props if p.kind.liveness or p.kind is Kind.DEADLOCK
@@ -378,38 +380,19 @@ class _Run:
     def expand_run(
         self, i: int, end: int, canon: Callable[[Key], Key], max_states: int | None
     ) -> tuple[int, int]:
-        """Expand states ``i .. end - 1`` on the fast path, their next keys looked up at once.
+        """Expand states ``i .. end - 1`` (flat store), their next keys looked up at once.
 
         The same as expanding them one by one: new states get the ids, parents and labels
-        (in that order) the one-at-a-time search gives them, and under ``max_states`` the run
-        stops before the first state that search would not expand. Returns how far it got
-        (``end`` unless stopped) and the transitions counted.
+        (in that order) the one-at-a-time search gives them, edges (when kept) the same
+        targets, ordinals, classes and probabilities, and under ``max_states`` the run stops
+        before the first state that search would not expand. Returns how far it got (``end``
+        unless stopped) and the transitions counted.
         """
-        assert self.fast is not None and self.flat is not None
-        store, fast, model = self.flat, self.fast, self.model
-        sym = self.symmetry is not None
-        uniform = store.uniform  # every stored key is bytes: none is OVERFLOW
-        # The next keys of the run end to end; ends[k]: how many states i .. i + k have. No
-        # list per state outlives its state (holding them all makes the collector run).
-        candidates: list[Key] = []
-        ends: list[int] = []
-        add, mark = candidates.extend, ends.append
-        stuck: list[int] = []  # states with no successor (terminal), in order
-        for s, key in enumerate(store.keys_between(i, end), i):
-            if not uniform and key == OVERFLOW:
-                mark(len(candidates))
-                continue
-            nexts = fast(key)
-            if nexts is None:  # the model declines for this state: every branch, in order
-                successors = model.successors(key)
-                nexts = [raw for _, branches in successors for _, raw in branches]
-                if not successors:
-                    stuck.append(s)
-            elif not nexts:
-                stuck.append(s)
-            add(map(canon, nexts) if sym else nexts)
-            mark(len(candidates))
-        missing = np.flatnonzero(store.find_many(candidates) < 0)
+        assert self.flat is not None
+        store = self.flat
+        candidates, ends, edges, stuck = self._collect(i, end, canon)
+        found = store.find_many(candidates)
+        missing = np.flatnonzero(found < 0)
         new_keys: list[Key] = []
         new_parents: list[int] = []
         if missing.size:
@@ -440,7 +423,59 @@ class _Run:
                 del label[j:]
             raise
         self.terminal.extend(s for s in stuck if s < done)
-        return done, ends[done - i - 1] if done > i else 0
+        count = ends[done - i - 1]
+        if self.graph.keep_edges:
+            targets = found.tolist()
+            ids = {key: n for n, key in enumerate(new_keys, first_id)}
+            for m in missing.tolist():
+                if m < count:  # a target of a state expanded: found by it or before
+                    targets[m] = ids[candidates[m]]
+            self.graph.add_edges(targets, edges, ends[: done - i])
+        return done, count
+
+    def _collect(
+        self, i: int, end: int, canon: Callable[[Key], Key]
+    ) -> tuple[list[Key], list[int], EdgeColumns, list[int]]:
+        """The next keys of states ``i .. end - 1`` end to end; ``ends[k]``, how many states
+        ``i .. i + k`` have; when edges are kept, their columns (ints only: nothing the
+        collector must visit is held across the run); the states with no successor."""
+        assert self.flat is not None
+        fast, model, graph = self.fast, self.model, self.graph
+        sym, keep = self.symmetry is not None, graph.keep_edges
+        uniform = self.flat.uniform  # every stored key is bytes: none is OVERFLOW
+        candidates: list[Key] = []
+        ends: list[int] = []
+        add, mark = candidates.extend, ends.append  # no list per state outlives its state
+        ordinals: list[int] = []
+        classes: list[int] = []
+        pids: list[int] = []
+        envs = bytearray()
+        prob_id = graph.prob_id
+        stuck: list[int] = []
+        for s, key in enumerate(self.flat.keys_between(i, end), i):
+            if not uniform and key == OVERFLOW:
+                mark(len(candidates))
+                continue
+            nexts = None if fast is None else fast(key)
+            if nexts is None:  # every branch of every action, in order
+                successors = model.successors(key)
+                if not successors:
+                    stuck.append(s)
+                nexts = [raw for _, branches in successors for _, raw in branches]
+                if keep:
+                    for ordinal, (action, branches) in enumerate(successors):
+                        cls = graph.class_id(model.fairness(key, action))
+                        env = model.environmental(action)
+                        k = len(branches)
+                        ordinals += [ordinal] * k
+                        classes += [cls] * k
+                        pids += [prob_id(p) for p, _ in branches]
+                        envs += b"\x01" * k if env else bytes(k)
+            elif not nexts:
+                stuck.append(s)
+            add(map(canon, nexts) if sym else nexts)
+            mark(len(candidates))
+        return candidates, ends, (ordinals, classes, pids, envs), stuck
 
     def expand(self, i: int, canon: Callable[[Key], Key]) -> int:
         if self.fast is not None:

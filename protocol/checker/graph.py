@@ -20,7 +20,11 @@ from fractions import Fraction
 from protocol.checker.model import Key
 from protocol.checker.store import FlatStore, KeyIndex, KeyList, ObjectStore, make_store
 
-__all__ = ["NONE_CLASS", "StateGraph"]
+__all__ = ["NONE_CLASS", "EdgeColumns", "StateGraph"]
+
+EdgeColumns = tuple[list[int], list[int], list[int], bytearray]
+"""Edges not yet added, column by column: action ordinals, classes, probability numbers and
+environmental flags (`StateGraph.add_edges`)."""
 
 NONE_CLASS = -1
 """Fairness class of actions that need never happen (environment, loss, duplication)."""
@@ -68,15 +72,36 @@ class StateGraph:
         return found
 
     def add_edge(self, dst: int, action: int, cls: int, prob: Fraction, env: bool) -> None:
-        pid = self.probs.get(prob)
-        if pid is None:
-            pid = self.probs[prob] = len(self.prob_values)
-            self.prob_values.append(prob)
+        pid = self.prob_id(prob)
         self.edge_dst.append(dst)
         self.edge_action.append(action)
         self.edge_class.append(cls)
         self.edge_prob.append(pid)
         self.edge_env.append(env)
+
+    def prob_id(self, prob: Fraction) -> int:
+        """The number of a transition probability (numbered as first met)."""
+        pid = self.probs.get(prob)
+        if pid is None:
+            pid = self.probs[prob] = len(self.prob_values)
+            self.prob_values.append(prob)
+        return pid
+
+    def add_edges(self, targets: Sequence[int], edges: EdgeColumns, ends: Sequence[int]) -> None:
+        """The edges of several states in a row, each state closed: edge ``c`` goes to
+        ``targets[c]``, with action ordinal, class, probability number (`prob_id`) and
+        environmental flag ``edges[k][c]``; the states' edges end at ``ends`` (counted from
+        the first edge given). The same arrays as `add_edge` edge by edge and `close_state`
+        after each state."""
+        count = ends[-1] if ends else 0
+        base = len(self.edge_dst)
+        actions, classes, pids, envs = edges
+        self.edge_dst.extend(targets[:count])
+        self.edge_action.extend(actions[:count])
+        self.edge_class.extend(classes[:count])
+        self.edge_prob.extend(pids[:count])
+        self.edge_env.extend(envs[:count])
+        self.edge_start.extend([base + end for end in ends])
 
     def close_state(self) -> None:
         """Mark the end of the current state's edges (call once per expanded state, in order)."""

@@ -58,6 +58,37 @@ _MAX_STATES = (1 << 31) - 2
 _REHASH_BLOCK = 1 << 13
 _TAIL = 128
 """`FlatStore.find_many` probes in numpy while more keys than this are unresolved."""
+_PRIME = 8_589_934_583
+"""The largest prime below 2^33: the residue `row_hash` takes of a key read as a number."""
+_MIX = 0x9E3779B97F4A7C15
+"""2^64 over the golden ratio (Fibonacci hashing): spreads the residue into the top bits."""
+_MAX_ROW = 1 << 15
+"""Widest key (bytes) hashed by rows: 2^14 limbs of 16 bits times weights below 2^33 sum
+below 2^64, so numpy's uint64 arithmetic is exact. Wider keys take Python's ``hash``."""
+
+
+def row_hash(key: bytes) -> int:
+    """The index hash of a flat key: the key read as a little-endian number, modulo a prime
+    below 2^33, times `_MIX`, bits 32 to 63 of the 64-bit product. One key at a time here;
+    `_row_hashes` computes the same for many keys at once in numpy, from their bytes alone,
+    so a batch never makes the key objects' own ``hash``."""
+    return ((int.from_bytes(key, "little") % _PRIME * _MIX) >> 32) & 0xFFFFFFFF
+
+
+def _row_weights(width: int) -> npt.NDArray[np.uint64]:
+    """2^(16 k) modulo `_PRIME` for each 16-bit limb k of a key of ``width`` bytes."""
+    limbs = (width + 1) // 2
+    return np.array([pow(2, 16 * k, _PRIME) for k in range(limbs)], dtype=np.uint64)
+
+
+def _row_hashes(
+    rows: npt.NDArray[np.uint8], weights: npt.NDArray[np.uint64]
+) -> npt.NDArray[np.int64]:
+    """`row_hash` of every row of bytes (``rows``: n by width, C-contiguous)."""
+    if rows.shape[1] % 2:  # a zero byte on the high end leaves the number unchanged
+        rows = np.hstack([rows, np.zeros((rows.shape[0], 1), dtype=np.uint8)])
+    residue = (rows.view("<u2") @ weights) % np.uint64(_PRIME)
+    return np.asarray((residue * np.uint64(_MIX)) >> np.uint64(32), dtype=np.int64)
 
 
 class StateStore(Protocol):
@@ -122,14 +153,17 @@ class ObjectStore:
 class FlatStore:
     """Keys in one byte array, an open-addressing ``int32`` index, parents in an int array.
 
-    ``hasher`` replaces Python's ``hash`` for the index (a test forces collisions with a
-    constant one); it must agree with equality as ``hash`` does.
+    The index hashes flat keys with `row_hash` (batches compute it in numpy from the bytes)
+    and records with Python's ``hash``. ``hasher`` replaces both (a test forces collisions
+    with a constant one); it must agree with equality as ``hash`` does.
     """
 
     name = "flat"
 
-    def __init__(self, *, hasher: Callable[[Key], int] = hash) -> None:
-        self._hash = hasher
+    def __init__(self, *, hasher: Callable[[Key], int] | None = None) -> None:
+        self._hasher = hasher
+        self._hash: Callable[[Key], int] = hash if hasher is None else hasher
+        self._weights: npt.NDArray[np.uint64] | None = None  # set: flat keys hashed by rows
         self.data = bytearray()
         self.parent = array("i")
         self._count = 0
@@ -228,6 +262,9 @@ class FlatStore:
             return self._append(key, parent, slot), True
         if w is None:
             self._width = w = len(key) if type(key) is bytes and key else 0
+            if w and self._hasher is None and w <= _MAX_ROW:
+                self._hash = cast("Callable[[Key], int]", row_hash)
+                self._weights = _row_weights(w)
             if w:
                 return self.add(key, parent)
         if w:  # not bytes of the width: kept aside
@@ -258,9 +295,10 @@ class FlatStore:
             return first
         count = first + len(keys)
         self._grow_to(count)
-        self.data += b"".join(keys)  # type: ignore[arg-type]
+        blob = b"".join(keys)  # type: ignore[arg-type]
+        self.data += blob
         self.parent.extend(parents)
-        hashes = np.fromiter(map(self._hash, keys), np.int64, len(keys))
+        hashes = self._hashes(keys, blob)
         table = np.frombuffer(self._table, dtype=np.int32)
         _place(table, hashes & self._mask, np.arange(first, count, dtype=np.int64), self._mask)
         del table
@@ -320,11 +358,14 @@ class FlatStore:
             if w and not self._odd:
                 blob = bytes(self.data[start * w : stop * w])
                 ids = list(range(start, stop))
-                keys: list[Key] = [blob[o : o + w] for o in range(0, len(blob), w)]
+                keys: list[Key] = (
+                    [] if self._weights is not None else self.keys_between(start, stop)
+                )
             else:
                 ids = [i for i in range(start, stop) if i not in self._odd]
                 keys = [self.key(i) for i in ids]
-            hashes = np.fromiter(map(self._hash, keys), np.int64, len(keys))
+                blob = b"".join(keys) if w else b""  # type: ignore[arg-type]
+            hashes = self._hashes(keys, blob)
             _place(table, hashes & mask, np.array(ids, dtype=np.int64), mask)
         del table
 
@@ -344,8 +385,9 @@ class FlatStore:
                     out[n] = self._odd_index.get(k, _EMPTY)
             return out
         n = len(keys)
-        hashes = np.fromiter(map(self._hash, keys), np.int64, n)
-        query = _words(np.frombuffer(b"".join(keys), dtype=np.uint8).reshape(n, w))  # type: ignore[arg-type]
+        blob = b"".join(keys)  # type: ignore[arg-type]
+        hashes = self._hashes(keys, blob)
+        query = _words(np.frombuffer(blob, dtype=np.uint8).reshape(n, w))
         table = np.frombuffer(self._table, dtype=np.int32)
         stored = _words(np.frombuffer(self.data, dtype=np.uint8).reshape(-1, w))
         result = np.full(n, _EMPTY, dtype=np.int64)
@@ -377,6 +419,14 @@ class FlatStore:
             slot = (slot + 1) & mask
             i = table[slot]
         return _EMPTY
+
+    def _hashes(self, keys: Sequence[Key], blob: bytes) -> npt.NDArray[np.int64]:
+        """The index hash of each of some flat keys: from ``blob`` (their bytes end to end)
+        when keys are hashed by rows (then ``keys`` may be empty), else from ``keys``."""
+        if self._weights is not None:
+            rows = np.frombuffer(blob, dtype=np.uint8).reshape(-1, cast(int, self._width))
+            return _row_hashes(rows, self._weights)
+        return np.fromiter(map(self._hash, keys), np.int64, len(keys))
 
     # -- accounting ------------------------------------------------------------------------
     def stored_bytes(self) -> int:
