@@ -51,7 +51,7 @@ def main() -> None:
         held, flat = _baseline(n, "module"), _baseline(n, "left")
         print(f"{n:>3} {'held':<9} {'':>4} {'':>8} {BASELINE_SECONDS:>7.1f} {held:>6.1f}")
         print(f"{n:>3} {'held flat':<9} {'':>4} {'':>8} {BASELINE_SECONDS:>7.1f} {flat:>6.1f}")
-        r = recover.run(modules=n)
+        r = recover.run(recover.RecoverConfig(modules=n))
         stood = "-" if r.time_to_stand is None else f"{r.time_to_stand:.1f}"
         print(
             f"{n:>3} {'recover':<9} {'yes' if r.success else 'no':>4} {stood:>8} "
@@ -59,7 +59,7 @@ def main() -> None:
             f"{r.real_time_factor / flat:>6.2f} {r.program_share:>8.0%}",
             flush=True,
         )
-        c = complete.run(modules=n)
+        c = complete.run(complete.CompleteConfig(modules=n))
         stand = "-" if c.time_to_stand is None else f"{c.time_to_stand:.1f}"
         print(
             f"{n:>3} {'complete':<9} {'yes' if c.success else 'no':>4} {stand:>8} "

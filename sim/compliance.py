@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -33,6 +32,7 @@ import pybullet as pb
 
 from sim.connectors import Connector, _mate_frame
 from sim.model import Loop
+from sim.params import COMPLIANCES, SOFT, SOFTER, Stiffness
 from sim.world import Quat
 
 __all__ = ["COMPLIANCES", "SOFT", "SOFTER", "ConnectorSprings", "Stiffness", "rotation_vectors"]
@@ -44,30 +44,6 @@ BREAK_LEVER = 0.038
 
 def _matrix(q: Quat) -> FloatArray:
     return np.reshape(np.asarray(pb.getMatrixFromQuaternion(q), dtype=float), (3, 3))
-
-
-class Stiffness(NamedTuple):
-    """A connector spring: linear (N/m), angular (N m/rad) stiffness and their damping."""
-
-    linear: float
-    angular: float
-    linear_damping: float
-    angular_damping: float
-
-    def describe(self) -> str:
-        """One line, with the deflections a 10 N load and a 1 N m torque give."""
-        return (
-            f"{self.linear:g} N/m and {self.angular:g} N m/rad (10 N opens "
-            f"{10 / self.linear * 1000:.1f} mm, 1 N m twists "
-            f"{math.degrees(1 / self.angular):.1f} deg)"
-        )
-
-
-SOFT = Stiffness(5000.0, 50.0, 20.0, 0.2)
-SOFTER = Stiffness(1250.0, 12.5, 10.0, 0.1)
-COMPLIANCES: dict[str, Stiffness | None] = {"rigid": None, "soft": SOFT, "softer": SOFTER}
-"""The connector models `rolltrack sim turn --connectors` takes (``rigid``: the fixed
-constraint of `sim.connectors`)."""
 
 
 @dataclass(eq=False)

@@ -41,6 +41,7 @@ import numpy as np
 import pybullet as pb
 
 from protocol.topology import End
+from sim.params import DEFAULT_STRENGTH, DockTolerance
 from sim.world import Pose, Quat, Vec3, World, rotation_matrix
 
 __all__ = [
@@ -57,9 +58,6 @@ __all__ = [
     "face_pose",
     "quat_from_axis_angle",
 ]
-
-DEFAULT_STRENGTH = 500.0
-"""Default connector strength: the ``maxForce`` (N) of the fixed constraint (notes: 500)."""
 
 
 class DockingError(ValueError):
@@ -86,15 +84,6 @@ class Face:
     link: int
     position: Vec3
     orientation: Quat
-
-
-@dataclass(frozen=True, slots=True)
-class DockTolerance:
-    """How close two faces must be to dock: centre distance (m), normal and twist (degrees)."""
-
-    distance: float = 0.01
-    axis_deg: float = 5.0
-    rotation_deg: float = 5.0
 
 
 class Alignment(NamedTuple):
@@ -214,13 +203,17 @@ class Connector:
             )
 
 
+_DOCKING = DockTolerance()
+"""The tolerance `dock` checks by default."""
+
+
 def dock(
     world: World,
     a: Face,
     b: Face,
     *,
     strength: float = DEFAULT_STRENGTH,
-    tolerance: DockTolerance | None = DockTolerance(),
+    tolerance: DockTolerance | None = _DOCKING,
 ) -> Connector:
     """Join faces ``a`` and ``b`` with a fixed constraint of ``strength`` newtons.
 

@@ -38,11 +38,7 @@ from sim.controllers import Angles, GaitMapping
 from sim.host import ProgramHost, Ramp
 from sim.layout import superbot_layout
 
-__all__ = ["CURL_SECONDS", "Curl", "CurlHost"]
-
-CURL_SECONDS = 2.0
-"""Seconds the curl's ramp takes (15°/s for six modules: a tenth of the joints' top speed,
-so the ends arrive slowly enough for a latch; `docs/findings.md` measures faster ones)."""
+__all__ = ["Curl", "CurlHost"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,7 +63,7 @@ class CurlHost(ProgramHost):
         *,
         gait: GaitMapping | None,
         duration: float,
-        seconds: float = CURL_SECONDS,
+        seconds: float,
     ) -> None:
         super().__init__(stack, start, gait=gait, duration=duration)
         self.seconds = seconds

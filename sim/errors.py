@@ -137,7 +137,19 @@ def flag_for(parser: Options | None, parameter: str) -> str | None:
     return None
 
 
+FIELD = re.compile(r"`(\w+)`")
+"""How the library names a configuration field inside a sentence, in backquotes (the library
+says "`steps` must be 1..12"); the command line says the flag that sets it (`with_flags`)."""
+
+
+def with_flags(message: str, parser: Options | None) -> str:
+    """``message`` with each backquoted field that ``parser`` has a flag for said as the flag
+    (``--steps must be 1..12``); a field it has no flag for keeps its name."""
+    return FIELD.sub(lambda m: flag_for(parser, m[1]) or m[1], message)
+
+
 def _with_flag(message: str, err: BaseException, parser: Options | None) -> str:
+    message = with_flags(message, parser)
     parameter = getattr(err, "parameter", None)
     if not isinstance(parameter, str):
         return message

@@ -16,13 +16,15 @@ recognises (on module 0's corner, or on a docked side).
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 from kinematics.gait import IndexOrigin, RollingGait, is_fallen_sideways
 from kinematics.gravity import gravity_angle, wrap_degrees
 from kinematics.polygon import regular_tip_angle
 from sim.controllers import Angles, GaitMapping
-from sim.layout import ModuleLayout, Stance
+
+if TYPE_CHECKING:  # sim.layout loads scipy's rotations: not for every command's flags
+    from sim.layout import ModuleLayout, Stance
 
 __all__ = ["DEFAULT_GAIT", "GAITS", "SQUEEZE", "Gait", "default_theta"]
 

@@ -37,7 +37,7 @@ from kinematics.superbot import (
     joint_chain,
 )
 from protocol.topology import Port
-from sim.world import Pose, Quat, Vec3
+from sim.poses import Pose, Quat, Vec3
 
 __all__ = [
     "STANCES",

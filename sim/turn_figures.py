@@ -133,11 +133,12 @@ DEMO_SECONDS = 3.0
 def demo_outputs(out: Path, *, fps: float = 8.0) -> list[Path]:
     """The demo step: a 6-module loop rolls, gets TURN and turns with gamma `DEMO_GAMMA` for
     `DEMO_SECONDS` (GIF), its track seen from above (PNG) and the JSON summary."""
-    from sim.scenarios.turn import run
+    from sim.scenarios.turn import Outputs, TurnConfig, run
 
     video, track, summary = out / "turn_6.gif", out / "turn_6_track.png", out / "turn_6.json"
     result = run(
-        modules=6, gamma=DEMO_GAMMA, seconds=DEMO_SECONDS, record=video, summary=summary, fps=fps
+        TurnConfig(modules=6, gamma=DEMO_GAMMA, seconds=DEMO_SECONDS),
+        Outputs(record=video, summary=summary, fps=fps),
     )
     row = result.to_json() | {"track": [list(p) for p in result.track]}
     plot_tracks([row], track, title=f"6 modules, TURN with gamma {DEMO_GAMMA:g} deg")

@@ -21,16 +21,17 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import NamedTuple, TypeAlias
+from typing import NamedTuple
 
 import numpy as np
 import pybullet as pb
 import pybullet_data
 
 from protocol.guard import checkpoint
+from sim.params import PhysicsSettings
+from sim.poses import Pose, Quat, Vec3
 
 __all__ = [
     "BASE_LINK",
@@ -45,48 +46,8 @@ __all__ = [
     "rotation_matrix",
 ]
 
-Vec3: TypeAlias = tuple[float, float, float]
-Quat: TypeAlias = tuple[float, float, float, float]
-"""A quaternion in pybullet's order ``(x, y, z, w)``."""
-
 BASE_LINK = -1
 """Link index of a body's base in pybullet."""
-
-
-@dataclass(frozen=True, slots=True)
-class PhysicsSettings:
-    """Physics engine parameters of one world; the defaults are the measured good ones.
-
-    Attributes
-    ----------
-    time_step : float
-        Fixed physics step in seconds (1/240 s: loop closure error about 1 mm).
-    solver_iterations : int
-        Iterations of the default (multibody-safe) solver; LCP_DANTZIG and LCP_PGS tear
-        closed loops of multibodies apart, so they are not offered.
-    erp : float
-        Global error reduction parameter, a cheap gain in closure accuracy.
-    sub_steps : int
-        ``numSubSteps`` (0: none). 4 is ten times more accurate and four times slower.
-    gravity : float
-        Magnitude of gravity along -z, m/s^2.
-    ground_friction : float
-        Lateral friction of the ground plane (a guess for a hard floor: 0.8).
-    """
-
-    time_step: float = 1.0 / 240.0
-    solver_iterations: int = 50
-    erp: float = 0.8
-    sub_steps: int = 0
-    gravity: float = 9.81
-    ground_friction: float = 0.8
-
-
-class Pose(NamedTuple):
-    """A position (m) and an orientation quaternion ``(x, y, z, w)``, in the world frame."""
-
-    position: Vec3
-    orientation: Quat
 
 
 class BodyState(NamedTuple):

@@ -179,9 +179,9 @@ def _ringsize(c: Mapping[str, Any]) -> Figures:
 
 
 def _recover(c: Mapping[str, Any]) -> Figures:
-    from sim.scenarios.recover import run
+    from sim.scenarios.recover import RecoverConfig, run
 
-    result = run(
+    config = RecoverConfig(
         modules=c["modules"],
         table=c["table"],
         side=c["side"],
@@ -189,7 +189,8 @@ def _recover(c: Mapping[str, Any]) -> Figures:
         seed=c["seed"],
         torque=c["torque"],
         one_table=c["one_table"],
-    ).to_json()
+    )
+    result = run(config).to_json()
     figures = {
         "success": bool(result["success"]),
         "elected": bool(result["elected"]),

@@ -1,47 +1,41 @@
 """``rolltrack sim roll``: run the rolling scenario in pybullet and report what it measured.
 
-pybullet is imported only when the subcommand runs, so ``rolltrack topologies`` never loads it.
-For the same reason the flags of ``sim roll`` declare no defaults: an option not typed is left
-out of the `sim.scenarios.roll.RollConfig` the command builds (`roll_options`), which takes
-its own defaults, defined once there.
+The flags of ``sim roll`` are generated from `sim.scenarios.configs.RollConfig` (defaults
+defined once there; `roll_options`), and so are those of every other scenario
+(`sim.commands.program`, `sim.commands.snake`, `sim.commands.turn`). pybullet is imported only
+when the subcommand runs, so ``rolltrack topologies`` never loads it.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-from sim.commands.program import ProgramCommandError, register_program_scenarios
+from protocol.commands.options import add_options
+from protocol.config import ConfigError
+from sim.commands.program import register_program_scenarios
+from sim.commands.scenario import (
+    ProgramCommandError,
+    SimError,
+    add_files,
+    check_display,
+    check_files,
+    load_run,
+    report,
+    save_run,
+)
 from sim.commands.snake import register_snake
 from sim.commands.turn import register_turn
+from sim.scenarios.configs import RollConfig
 
 if TYPE_CHECKING:
-    from sim.scenarios.roll import RollConfig, RollOutputs
+    from sim.scenarios.roll import RollOutputs
 
-__all__ = ["INPUT_ERRORS", "ROLL_FLAGS", "SimError", "register", "roll_options"]
+__all__ = ["INPUT_ERRORS", "SimError", "register", "roll_options"]
 
-
-class SimError(ValueError):
-    """A bad simulation option (module count, duration, output file...)."""
-
-
-INPUT_ERRORS: tuple[type[Exception], ...] = (SimError, ProgramCommandError)
-
-ROLL_FLAGS: dict[str, str] = {
-    "modules": "modules",
-    "seconds": "seconds",
-    "seed": "seed",
-    "theta": "theta",
-    "noise": "noise_std",
-    "gait": "gait",
-    "push": "push",
-}
-"""Each ``sim roll`` option of the run (its argparse ``dest``) and the `RollConfig` field it
-sets; each defaults to ``None``, not given."""
+INPUT_ERRORS: tuple[type[Exception], ...] = (SimError, ProgramCommandError, ConfigError)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -54,23 +48,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="A closed loop of N SuperBot modules rolls by the reactive gait, each module "
         "reading only its own accelerometer; prints distance, speed, drift and real-time factor.",
     )
-    roll.add_argument("--modules", "-n", type=int, metavar="N", help="even, >= 6")
-    roll.add_argument("--seconds", type=float, metavar="S", help="simulated time")
-    roll.add_argument("--seed", type=int, metavar="K", help="noise and sampling seed")
-    roll.add_argument(
-        "--theta",
-        type=float,
-        metavar="DEG",
-        help="tip angle θ of Eqs 2-3 (default: 30 below the regular polygon's)",
-    )
-    roll.add_argument("--noise", type=float, metavar="SD", help="accelerometer noise, m/s^2")
-    roll.add_argument(
-        "--gait",
-        metavar="NAME",
-        help="reading of the index rule: corner (default), left-on-side (literal), "
-        "leading-on-side, nearest",
-    )
-    roll.add_argument("--push", type=float, metavar="NS", help="sideways impulse at 1 s, N s")
+    add_options(roll, RollConfig)
     roll.add_argument("--record", type=Path, metavar="FILE", help="write a .gif or .mp4")
     roll.add_argument(
         "--csv",
@@ -89,6 +67,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="open pybullet's window, the camera following the loop (needs a display)",
     )
     roll.add_argument("--format", choices=("text", "json"), default="text")
+    add_files(roll)
     roll.set_defaults(handler=_roll)
     register_program_scenarios(scenarios)  # recover, complete, faults (sim.commands.program)
     register_turn(scenarios)  # turn (sim.commands.turn)
@@ -96,22 +75,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def _roll(args: argparse.Namespace) -> int:
-    from sim.display import display_available
+    check_display(args)  # before pybullet says anything
+    config, outputs = roll_options(args)
+    check_files(args, outputs)
+    from sim.scenarios.roll import run
 
-    if args.gui and not display_available():  # before pybullet says anything
-        shown = os.environ.get("DISPLAY") or "not set"
-        raise SimError(f"--gui needs a display and no X server answers (DISPLAY {shown})")
-    from sim.scenarios.roll import ScenarioError, run
-
-    try:
-        config, outputs = roll_options(args)
-        result = run(config, outputs, gui=args.gui)
-    except ScenarioError as err:
-        raise SimError(str(err)) from None
-    if args.format == "json":
-        print(json.dumps(result.to_json(), indent=2))
-    else:
-        print(result.render())
+    result = run(config, outputs, gui=args.gui)
+    save_run(args, config)
+    report(result, args.format, config)
     if not result.upright:
         print("rolltrack: the loop fell over", file=sys.stderr)
         return 1
@@ -119,15 +90,10 @@ def _roll(args: argparse.Namespace) -> int:
 
 
 def roll_options(args: argparse.Namespace) -> tuple[RollConfig, RollOutputs]:
-    """The run and the outputs ``sim roll`` asks for: the options given, every other field
-    its `RollConfig` default; ``--csv`` without ``--summary`` writes the summary beside it."""
-    from sim.scenarios.roll import RollConfig, RollOutputs
+    """The run and the outputs ``sim roll`` asks for (a ``--config`` file under the flags
+    typed); ``--csv`` without ``--summary`` writes the summary beside it."""
+    config = load_run(RollConfig, args)  # refused before pybullet loads
+    from sim.scenarios.roll import RollOutputs
 
-    given: dict[str, Any] = {
-        field: getattr(args, dest)
-        for dest, field in ROLL_FLAGS.items()
-        if getattr(args, dest) is not None
-    }
-    config = RollConfig(**given)
     summary = args.summary or (None if args.csv is None else args.csv.with_suffix(".json"))
     return config, RollOutputs(record=args.record, csv=args.csv, plot=args.plot, summary=summary)

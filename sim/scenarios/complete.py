@@ -1,9 +1,11 @@
 """Scenario: the whole robot in one run -- roll, knocked flat, stand up, roll, TURN, ROLL.
 
-``run(**options)`` is what ``rolltrack sim complete`` and the tests call. Nothing is reloaded
-between the phases: one world, one loop, the module program (`protocol.controller.program`)
-running on every module from power-up, hosted as in `sim.scenarios.recover`. A script
-(`Script`, watched after every control step) drives the environment:
+``run(config, outputs)`` is what ``rolltrack sim complete`` and the tests call (a
+`sim.scenarios.configs.CompleteConfig` and the `sim.scenarios.configs.Outputs` to write).
+Nothing is reloaded between the phases: one world, one loop, the module program
+(`protocol.controller.program`) running on every module from power-up, hosted as in
+`sim.scenarios.recover`. A script (`Script`, watched after every control step) drives the
+environment:
 
 1. the loop stands on a module (stance ``module``); the program detects the loop, sizes it,
    elects a leader and rolls (every module in ROLL);
@@ -25,20 +27,18 @@ height, heading and speed against time, the push and commands marked).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from protocol.modes import Mode, Remote
-from sim.gaits import DEFAULT_GAIT, default_theta
+from sim.gaits import default_theta
 from sim.layout import superbot_layout
-from sim.model import ModuleParams
-from sim.scenarios.config import RecordConfig, ScenarioConfig, ScenarioError
+from sim.scenarios.config import ScenarioConfig, ScenarioError
+from sim.scenarios.configs import CompleteConfig, Outputs
 from sim.scenarios.engine import Engine
 from sim.scenarios.hosted import (
-    FALLEN_HOLD,
     Watch,
     hosted_engine,
     program_sensors,
@@ -50,11 +50,14 @@ from sim.trajectory import axle_of
 from sim.turning import turning_mapping
 
 __all__ = [
+    "FPS",
     "PHASES",
     "PUSH",
     "ROLL_SECONDS",
     "TURN_GAMMA",
+    "CompleteConfig",
     "CompleteResult",
+    "Outputs",
     "ScenarioError",
     "Script",
     "run",
@@ -70,6 +73,8 @@ PHASE_BOUND = 10.0
 TURN_GAMMA = 5.0
 """The twist of the TURN phase, degrees: six rigidly docked modules turn at 5 with the
 counter-balance without falling (docs/findings.md, *Turning (simulation)*)."""
+FPS = 10.0
+"""Frames of the video per simulated second, unless `Outputs.fps` says."""
 PHASES = ("start", "roll", "push", "recover", "roll again", "turn", "roll on command", "done")
 
 
@@ -192,44 +197,33 @@ class CompleteResult:
 
 
 def run(
-    *,
-    modules: int = 6,
-    seed: int = 0,
-    table: str | None = None,
-    gait: str = DEFAULT_GAIT,
-    torque: float | None = None,
-    gui: bool = False,
-    record: Path | None = None,
-    csv: Path | None = None,
-    plot: Path | None = None,
-    summary: Path | None = None,
-    fps: float = 10.0,
-    impulse: float | None = None,
-    program: dict[str, Any] | None = None,
-    params: ModuleParams | None = None,
-    fallen_hold: float = FALLEN_HOLD,
+    config: CompleteConfig, outputs: Outputs | None = None, *, gui: bool = False
 ) -> CompleteResult:
-    """Run the complete scenario on a loop of ``modules`` (module docstring); ``impulse``
-    overrides the push (N s), ``program`` sets `protocol.controller.ControllerConfig` fields."""
-    base = params or ModuleParams()
-    setup = program_setup(modules, table, params=base, torque=torque, **(program or {}))
+    """Run the complete scenario on the loop of ``config`` (module docstring), writing
+    ``outputs`` (the timeline with the push and the commands marked)."""
+    outputs = outputs or Outputs()
+    modules = config.modules
+    setup = program_setup(
+        modules, config.table, params=config.params, torque=config.torque, **config.changes
+    )
     recovery_bound = time_bound(setup)
     seconds = 4 * PHASE_BOUND + recovery_bound + 5 * ROLL_SECONDS
-    config = ScenarioConfig(
+    scenario = ScenarioConfig(
         modules=modules,
         seconds=seconds,
-        seed=seed,
+        seed=config.seed,
         stance="module",
-        sensors=program_sensors(fallen_hold),
-        record=RecordConfig(trajectory=csv, summary=summary, video=record, plot=None, fps=fps),
-        params=_replace_torque(base, setup.torque),
+        sensors=program_sensors(config.fallen_hold),
+        record=outputs.record_config(FPS, plot=False),
+        params=replace(config.params, torque=setup.torque),
         gui=gui,
     )
     turn = turning_mapping(modules, default_theta(modules), superbot_layout(), gamma=TURN_GAMMA)
-    engine, _ = hosted_engine(config, setup, gait=gait, turn_gait=turn)
+    engine, _ = hosted_engine(scenario, setup, gait=config.gait, turn_gait=turn)
     with engine:
         watch = Watch(setup, module_length=2 * engine.loop.layout.geometry.k)
-        script = Script(watch, recovery_bound, PUSH * modules / 6 if impulse is None else impulse)
+        impulse = PUSH * modules / 6 if config.impulse is None else config.impulse
+        script = Script(watch, recovery_bound, impulse)
         seen: list[str] = []
         engine.watch(watch)
         engine.watch(script)
@@ -238,7 +232,7 @@ def run(
         fallen = _side(engine)
         result = CompleteResult(
             modules=modules,
-            seed=seed,
+            seed=config.seed,
             success=script.phase == "done" and script.failed is None,
             failed_phase=script.failed,
             events=tuple(script.events),
@@ -251,20 +245,13 @@ def run(
             program_share=stats.program_wall / stats.wall if stats.wall > 0 else 0.0,
             ticks=engine.describe(),
         )
-        engine.write(stats, {"complete": result.to_json()})
-        if plot is not None:
+        engine.write(stats, {"complete": result.to_json(), "config": config.to_mapping()})
+        if outputs.plot is not None:
             from sim.plots import plot_timeline
 
-            plot.parent.mkdir(parents=True, exist_ok=True)
             title = f"{modules}-module loop, complete run: {engine.describe()}"
-            plot_timeline(engine.recorder, plot, title=title, events=script.events)
+            plot_timeline(engine.recorder, outputs.plot, title=title, events=script.events)
     return result
-
-
-def _replace_torque(params: ModuleParams, torque: float) -> ModuleParams:
-    from dataclasses import replace
-
-    return replace(params, torque=torque)
 
 
 def _modes_seen(watch: Watch, seen: list[str]) -> None:

@@ -1,8 +1,9 @@
-"""Typed configuration of a scenario run: rates, sensors, network, recording (frozen dataclasses).
+"""The engine's configuration of a run: rates, sensors, network, recording (frozen dataclasses).
 
-The CLI, the Python API, the tests and the benchmarks all build the same `ScenarioConfig`; each
+The CLI, the Python API, the tests and the benchmarks all build the same `ScenarioConfig` (a
+scenario builds it from its own configuration, what a user sets: `sim.scenarios.configs`); each
 part validates itself on construction and raises `ScenarioError` with a one-line reason, which
-the CLI reports as a bad-input error (exit code 2).
+the CLI reports as a bad-input error (exit code 2). Nothing here loads pybullet.
 
 Examples
 --------
@@ -20,14 +21,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
+from protocol.config import ConfigError
 from protocol.network import Network
-from sim.layout import STANCES, Stance
-from sim.model import ModuleParams
 from sim.orientation import OrientationThresholds
+from sim.params import ModuleParams, PhysicsSettings
 from sim.scenarios.timing import TickMapping
-from sim.world import PhysicsSettings
+
+if TYPE_CHECKING:  # sim.layout loads scipy's rotations: not for every command's flags
+    from sim.layout import Stance
 
 __all__ = [
     "MAX_MODULES",
@@ -53,8 +56,9 @@ MAX_SECONDS = 3600.0
 """The longest simulated run, s (an hour is minutes of computing)."""
 
 
-class ScenarioError(ValueError):
-    """Bad options for a scenario (odd module count, non-positive duration, ...)."""
+class ScenarioError(ConfigError):
+    """Bad options for a scenario (odd module count, non-positive duration, ...): a
+    `protocol.config.ConfigError`, as the scenarios' typed configurations raise it."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -185,6 +189,8 @@ class RecordConfig:
 
     def _check_paths(self) -> None:
         """Every output writable and each its own file (`protocol.commands.guard`)."""
+        if not self.paths():
+            return  # nothing to write (and sim.trajectory, which loads pybullet, not needed)
         from protocol.commands.guard import OptionError, check_outputs
         from sim.trajectory import messages_path
 
@@ -241,6 +247,8 @@ class ScenarioConfig:
             )
         if self.seed < 0:
             raise ScenarioError(f"--seed must be at least 0, got {self.seed}")
+        from sim.layout import STANCES
+
         if self.stance not in STANCES:
             raise ScenarioError(f"unknown stance {self.stance!r} (stances: {', '.join(STANCES)})")
 

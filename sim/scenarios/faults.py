@@ -1,9 +1,11 @@
 """Faults during a recovery: a connector that breaks, a module that restarts, lost messages.
 
-``run(fault, **options)`` is what ``rolltrack sim faults`` and the tests call: the recovery of
+``run(config, outputs)`` is what ``rolltrack sim faults`` and the tests call: the recovery of
 `sim.scenarios.recover` (a loop flat on its LEFT side, the module program on every module)
-with one fault, and what the program then did, set beside what the checker says it does
-(`FaultResult.claim`, from ``rolltrack check recovery --faults ...`` and `protocol.bounds`).
+with the fault of a `sim.scenarios.configs.FaultsConfig` (the recovery's configuration, the
+fault, its loss and break force), and what the program then did, set beside what the checker
+says it does (`FaultResult.claim`, from ``rolltrack check recovery --faults ...`` and
+`protocol.bounds`).
 
 - ``break``: every connector breaks above `BREAK_FORCE` newtons (a load the fold-up reaches,
   rolling does not: 824 N against 402 N measured with the default 500 N constraints). The
@@ -38,19 +40,24 @@ from protocol.bounds import stabilisation_bound
 from protocol.controller import layer_state
 from protocol.modes import Mode
 from protocol.recovery import StepMsg
-from sim.scenarios.config import ScenarioError
+from sim.scenarios.configs import BREAK_FORCE, FAULTS, LOSS, FaultsConfig, Outputs
 from sim.scenarios.engine import Engine
 from sim.scenarios.hosted import Watch, summary_numbers
 from sim.scenarios.program import program_setup
 from sim.scenarios.recover import RecoverResult
 from sim.scenarios.recover import run as recover
 
-__all__ = ["BREAK_FORCE", "FAULTS", "LOSS", "RESTART_STEP", "FaultResult", "run"]
+__all__ = [
+    "BREAK_FORCE",
+    "FAULTS",
+    "LOSS",
+    "RESTART_STEP",
+    "FaultResult",
+    "FaultsConfig",
+    "Outputs",
+    "run",
+]
 
-FAULTS = ("break", "restart", "restart-leader", "loss-recovery", "loss")
-BREAK_FORCE = 600.0
-"""N: above the 402 N of rolling, below the 824 N of the fold-up (measured)."""
-LOSS = 0.05
 RESTART_STEP = 10
 """The leader's step at which the restart comes (the fold-up: the loop half lifted)."""
 AFTER_FAULT = 4.0
@@ -149,41 +156,33 @@ class FaultResult:
         return "\n".join(head) + "\n\n" + self.recover.render()
 
 
-def run(
-    fault: str,
-    *,
-    modules: int = 6,
-    seed: int = 0,
-    loss: float = LOSS,
-    break_force: float = BREAK_FORCE,
-    **options: Any,
-) -> FaultResult:
-    """The recovery of ``modules`` with ``fault`` (module docstring); ``options`` go to
-    `sim.scenarios.recover.run`."""
-    if fault not in FAULTS:
-        raise ScenarioError(f"unknown fault {fault!r} (faults: {', '.join(FAULTS)})")
-    spy = _FaultWatch(fault, modules)
+def run(config: FaultsConfig, outputs: Outputs | None = None, *, gui: bool = False) -> FaultResult:
+    """The recovery of ``config`` with its fault (module docstring), writing ``outputs``."""
+    fault = config.fault
+    assert fault is not None  # a FaultsConfig names its fault
+    spy = _FaultWatch(fault, config.modules)
     result = recover(
-        modules=modules,
-        seed=seed,
-        loss=loss if fault.startswith("loss") else 0.0,
+        config,
+        outputs,
+        gui=gui,
+        loss=config.loss if fault.startswith("loss") else 0.0,
         loss_layers=("recovery",) if fault == "loss-recovery" else (),
-        break_force=break_force if fault == "break" else None,
+        break_force=config.break_force if fault == "break" else None,
         watchers=[spy],
-        **options,
     )
     resent = 0
     if spy.engine is not None and result.leader is not None:
         resent = count_leader_resends(spy.engine, result.leader)
-    return _judge(fault, spy, result, resent, options)
+    return _judge(config, spy, result, resent)
 
 
 def _judge(
-    fault: str, spy: _FaultWatch, result: RecoverResult, resent: int, options: dict[str, Any]
+    config: FaultsConfig, spy: _FaultWatch, result: RecoverResult, resent: int
 ) -> FaultResult:
+    fault = spy.fault
     idle_after = bound = None
     if fault == "break":
-        setup = program_setup(result.modules, result.table, **dict(options.get("program") or {}))
+        setup = program_setup(result.modules, result.table, **config.changes)
         c = setup.config
         assert c.hormone_period is not None and c.timeout is not None
         ticks = stabilisation_bound(result.modules, c.delay, c.hormone_period, c.timeout)

@@ -29,6 +29,7 @@ from sim.gaits import DEFAULT_GAIT, GAITS, default_theta
 from sim.host import ProgramHost
 from sim.layout import superbot_layout
 from sim.scenarios.config import ScenarioConfig, ScenarioError, SensorConfig
+from sim.scenarios.configs import FALLEN_HOLD
 from sim.scenarios.engine import Engine
 from sim.scenarios.program import ProgramSetup
 from sim.trajectory import JOINT_NAMES, TrajectoryRecorder
@@ -44,12 +45,6 @@ __all__ = [
 
 STAND_TILT_DEG = 20.0
 """The loop stands when its axle is within this angle of horizontal (the UPRIGHT class)."""
-
-FALLEN_HOLD = 0.25
-"""Seconds a module must read the same FALLEN class before the program hears it. Landing
-after a push, a module reads the other side for at most 2 control steps (67 ms) in a row (12
-pushes measured, ``docs/findings.md``); the program's leader picks its table from the first
-FALLEN reading it hears, so without the hold it can run the other side's table."""
 
 MEMO = 200_000
 """Distinct program steps the bridge remembers (`sim.bridge.Bridge`, ``memo``)."""

@@ -1,6 +1,8 @@
 """Scenario: a loop lying flat stands itself up by the module program, then rolls away.
 
-``run(**options)`` is what ``rolltrack sim recover`` and the tests call. The loop starts flat
+``run(config, outputs)`` is what ``rolltrack sim recover`` and the tests call: a
+`sim.scenarios.configs.RecoverConfig` (the loop, its side, the plan, the leader: what decides
+the numbers) and the `sim.scenarios.configs.Outputs` to write. The loop starts flat
 on the floor on its LEFT or RIGHT faces (`sim.layout.Stance`), at the regular polygon, every
 module powered up at once and running `protocol.controller.program` -- the code the checker
 verifies -- through `sim.bridge.Bridge`, with the tick mapping of `sim.scenarios.timing`
@@ -19,19 +21,16 @@ sequence on the program's own schedule (steps x (N D + settle) ticks), plus `ROL
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 from protocol.orientation import Side
-from sim.gaits import DEFAULT_GAIT
-from sim.host import TRACKING_SHARE
-from sim.model import ModuleParams
-from sim.scenarios.config import NetworkConfig, RecordConfig, ScenarioConfig, ScenarioError
+from sim.scenarios.config import NetworkConfig, ScenarioConfig, ScenarioError
+from sim.scenarios.configs import Outputs, RecoverConfig
 from sim.scenarios.engine import Engine, RunStats
 from sim.scenarios.hosted import (
-    FALLEN_HOLD,
     Watch,
     hosted_engine,
     program_sensors,
@@ -40,7 +39,16 @@ from sim.scenarios.hosted import (
 )
 from sim.scenarios.program import ProgramSetup, program_setup
 
-__all__ = ["ROLL_BOUND", "STARTUP_BOUND", "RecoverResult", "ScenarioError", "run"]
+__all__ = [
+    "FPS",
+    "ROLL_BOUND",
+    "STARTUP_BOUND",
+    "Outputs",
+    "RecoverConfig",
+    "RecoverResult",
+    "ScenarioError",
+    "run",
+]
 
 STARTUP_BOUND = 5.0
 """Seconds allowed for loop detection, ring size and election before the first step (every
@@ -50,6 +58,8 @@ ROLL_BOUND = 5.0
 and to roll a module length (the gait rolls at over 0.5 m/s, `sim.scenarios.roll`)."""
 AFTER_ROLLED = 1.0
 """A run that succeeded goes on this long (simulated seconds), then stops."""
+FPS = 20.0
+"""Frames of the video per simulated second, unless `Outputs.fps` says."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -133,81 +143,77 @@ class RecoverResult:
 
 
 def run(
+    config: RecoverConfig,
+    outputs: Outputs | None = None,
     *,
-    modules: int = 6,
-    side: Literal["left", "right"] = "left",
-    table: str | None = None,
-    seed: int = 0,
-    leader: int | None = None,
-    gait: str = DEFAULT_GAIT,
-    one_table: bool = False,
-    torque: float | None = None,
-    share: float = TRACKING_SHARE,
-    seconds: float | None = None,
     gui: bool = False,
-    record: Path | None = None,
-    csv: Path | None = None,
-    plot: Path | None = None,
-    summary: Path | None = None,
-    fps: float = 20.0,
-    params: ModuleParams | None = None,
-    fallen_hold: float = FALLEN_HOLD,
     loss: float = 0.0,
     loss_layers: tuple[str, ...] = (),
     break_force: float | None = None,
     watchers: Sequence[Callable[[Engine, Watch], None]] = (),
-    stop_when_rolled: bool = True,
-    program: Mapping[str, Any] | None = None,
 ) -> RecoverResult:
-    """Lay a loop of ``modules`` flat on ``side`` and let the module program stand it up.
+    """Lay the loop of ``config`` flat on its side and let the module program stand it up,
+    writing ``outputs``; ``gui`` opens pybullet's window.
 
-    ``leader`` makes that module the leader through the checker's oracle (``None``: the
-    program elects one); ``torque`` overrides the torque the plan needs; ``seconds`` the
-    time bound (and the run's length). Faults (`sim.scenarios.faults`): ``loss`` is the
-    probability that a message (of ``loss_layers`` only, if given) is lost, ``break_force``
-    the load (N) above which a connector breaks, and each of ``watchers`` is called after
-    every control step with the engine and the `Watch` (a restart, say). ``program`` sets
-    fields of the `protocol.controller.ControllerConfig` (an unsafe one is refused).
+    ``config.leader`` makes that module the leader through the checker's oracle (None: the
+    program elects one); ``config.seconds`` is the time bound and the run's length. The faults
+    of `sim.scenarios.faults` come in by the keywords: ``loss``, the probability that a message
+    (of ``loss_layers`` only, if given) is lost; ``break_force``, the load (N) above which a
+    connector breaks; ``watchers``, each called after every control step with the engine and
+    the `Watch` (a restart, say). The summary records ``config`` (a `FaultsConfig`, then).
     """
-    if side not in ("left", "right"):
-        raise ScenarioError(f"--side must be left or right, got {side!r}")
-    base = params or ModuleParams()
+    outputs = outputs or Outputs()
     setup = program_setup(
-        modules,
-        table,
-        params=base,
-        leader=leader,
-        torque=torque,
-        share=share,
-        one_table=one_table,
-        **dict(program or {}),
+        config.modules,
+        config.table,
+        params=config.params,
+        leader=config.leader,
+        torque=config.torque,
+        share=config.share,
+        one_table=config.one_table,
+        **config.changes,
     )
-    bound = seconds if seconds is not None else time_bound(setup)
-    config = ScenarioConfig(
-        modules=modules,
+    bound = config.seconds if config.seconds is not None else time_bound(setup)
+    scenario = ScenarioConfig(
+        modules=config.modules,
         seconds=bound,
-        seed=seed,
-        stance=side,
-        sensors=program_sensors(fallen_hold),
+        seed=config.seed,
+        stance=config.side,
+        sensors=program_sensors(config.fallen_hold),
         network=NetworkConfig(loss=loss, loss_layers=loss_layers),
-        record=RecordConfig(trajectory=csv, summary=summary, video=record, plot=plot, fps=fps),
-        params=_with_torque(base, setup.torque),
+        record=outputs.record_config(FPS),
+        params=replace(config.params, torque=setup.torque),
         gui=gui,
     )
-    engine, host = hosted_engine(config, setup, gait=gait, leader=leader, break_force=break_force)
+    engine, host = hosted_engine(
+        scenario, setup, gait=config.gait, leader=config.leader, break_force=break_force
+    )
     with engine:
         watch = Watch(setup, module_length=2 * engine.loop.layout.geometry.k)
         engine.watch(watch)
         for extra in watchers:
             engine.watch(_bound(extra, watch))
-        if stop_when_rolled:
-            engine.watch(lambda e: _stop_after_rolling(e, watch))
+        engine.watch(lambda e: _stop_after_rolling(e, watch))
         stats = engine.run(write=False)
         overlaps = host.overlaps
         result = _result(
-            engine, stats, setup, watch, side=side, leader=leader, bound=bound, overlaps=overlaps
+            engine,
+            stats,
+            setup,
+            watch,
+            side=config.side,
+            leader=config.leader,
+            bound=bound,
+            overlaps=overlaps,
         )
-        engine.write(stats, {"recover": result.to_json(), "program": setup.config.as_dict()})
+        engine.write(
+            stats,
+            {
+                "recover": result.to_json(),
+                "program": setup.config.as_dict(),
+                "config": config.to_mapping(),
+            },
+        )
     return result
 
 
@@ -218,12 +224,6 @@ def time_bound(setup: ProgramSetup) -> float:
 
 def _bound(action: Callable[[Engine, Watch], None], watch: Watch) -> Callable[[Engine], None]:
     return lambda engine: action(engine, watch)
-
-
-def _with_torque(params: ModuleParams, torque: float) -> ModuleParams:
-    from dataclasses import replace
-
-    return replace(params, torque=torque)
 
 
 def _stop_after_rolling(engine: Engine, watch: Watch) -> None:
@@ -300,5 +300,5 @@ def demo_outputs(out: Path, *, fps: float = 8.0) -> list[Path]:
 
     video = out / ("recover_6.mp4" if can_write_mp4() else "recover_6.gif")
     plot, summary = out / "recover_6_timeline.png", out / "recover_6.json"
-    run(record=video, plot=plot, summary=summary, fps=fps)
+    run(RecoverConfig(), Outputs(record=video, plot=plot, summary=summary, fps=fps))
     return [video, plot, summary]

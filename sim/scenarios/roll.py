@@ -1,8 +1,9 @@
 """Scenario: a closed loop of SuperBot modules rolls by the reactive gait, and is measured.
 
 ``run(config, outputs)`` is what ``rolltrack sim roll``, the demo, the benchmark and the tests
-call: a `RollConfig` (the loop, its gait and its sensors: what decides the numbers) and a
-`RollOutputs` (the files to write), both frozen and validated on construction. It is one
+call: a `RollConfig` (the loop, its gait and its sensors: what decides the numbers; defined in
+`sim.scenarios.configs`, with every scenario's) and a `RollOutputs` (the files to write), both
+frozen and validated on construction. It is one
 scenario of `sim.scenarios.engine`: every module runs its own `sim.controllers.ReactiveGait`
 hosted by `sim.bridge.Bridge` at the control rate, reading only its own accelerometer: no ids,
 no messages (paper, Sections 5 and 7.2).
@@ -15,39 +16,27 @@ Examples
 >>> RollConfig(push=math.inf)
 Traceback (most recent call last):
 ...
-sim.scenarios.config.ScenarioError: the push must be a finite impulse, got inf
+sim.scenarios.config.ScenarioError: push must be finite, got inf
 """
 
 from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from kinematics.errors import KinematicsError
 from protocol.automaton import Automaton
-from sim.controllers import Angles, GaitMapping, Hold, ReactiveGait
-from sim.gaits import DEFAULT_GAIT, GAITS, default_theta
+from sim.controllers import Angles, Hold, ReactiveGait
 from sim.layout import superbot_layout
-from sim.model import ModuleParams
 from sim.record import Trajectory, plot_positions
-from sim.scenarios.config import (
-    MAX_MODULES,
-    NetworkConfig,
-    Rates,
-    RecordConfig,
-    ScenarioConfig,
-    ScenarioError,
-    SensorConfig,
-)
+from sim.scenarios.config import RecordConfig, ScenarioError
+from sim.scenarios.configs import RollConfig
 from sim.scenarios.engine import Engine, RunStats
 from sim.trajectory import TrajectoryRecorder
-from sim.world import PhysicsSettings
 
 __all__ = [
     "PAPER_SPEED",
@@ -139,125 +128,6 @@ class Result:
         return "\n".join(f"{k.ljust(width)}  {v}" for k, v in rows)
 
 
-_DEFAULTS = ScenarioConfig()
-"""The defaults of the parts a `RollConfig` feeds, read from them (defined there once)."""
-
-
-@dataclass(frozen=True, slots=True)
-class RollConfig:
-    """One rolling run: the loop, its gait, its sensors and links (no output paths).
-
-    Each field left out takes the default of the typed part it feeds (`ScenarioConfig`,
-    `Rates`, `SensorConfig`, `NetworkConfig`, `sim.gaits`), so a default is defined once;
-    ``rolltrack sim roll`` passes only the options typed (`sim.commands.sim.roll_options`).
-    Construction validates every field and raises one `ScenarioError` naming the first bad
-    one: the gait and the push here, the rates, sensors, links, module count, duration and
-    seed as `ScenarioConfig` and its parts check them, and θ by building the gait.
-    """
-
-    modules: int = _DEFAULTS.modules
-    """Modules in the loop: even, 6 to `sim.scenarios.config.MAX_MODULES`."""
-    seconds: float = _DEFAULTS.seconds
-    """Simulated time, s."""
-    seed: int = _DEFAULTS.seed
-    """Seed of the accelerometer noise and of the links' losses."""
-    gait: str = DEFAULT_GAIT
-    """The reading of the index rule (`sim.gaits.GAITS`); it also picks the rest pose."""
-    theta: float | None = None
-    """Tip angle θ of Eqs 2-3, degrees (``None``: `sim.gaits.default_theta`, `tip_angle`)."""
-    push: float = 0.0
-    """A sideways impulse (N s, along +y, shared by the modules) at `PUSH_AT`, to test that
-    "stayed upright" means something (0: none)."""
-    controller: bool = True
-    """Run the gait; ``False`` holds the regular polygon instead (the benchmark's baseline)."""
-    control_hz: float = _DEFAULTS.rates.control_hz
-    """Control rate, Hz (the physics rate is ``1 / physics.time_step``)."""
-    noise_std: float = _DEFAULTS.sensors.noise_std
-    """Seeded Gaussian noise on every accelerometer axis, m/s^2."""
-    filter_tau: float = _DEFAULTS.sensors.tau
-    """Low-pass time constant of each reading, s (0: raw, as the paper maps "accelerometer
-    values directly")."""
-    inclinometer: bool = not _DEFAULTS.sensors.dynamic
-    """Read gravity alone (an ideal orientation sensor), to measure what the accelerometer's
-    dynamics cost."""
-    latency: float = _DEFAULTS.network.latency
-    """One-hop latency of the links, s (the gait sends no messages)."""
-    loss: float = _DEFAULTS.network.loss
-    """Probability that a message is lost."""
-    params: ModuleParams = field(default_factory=ModuleParams)
-    """The modules' physical parameters."""
-    physics: PhysicsSettings = field(default_factory=PhysicsSettings)
-    """Solver settings; the physics rate is ``1 / physics.time_step``."""
-
-    def __post_init__(self) -> None:
-        if self.gait not in GAITS:
-            raise ScenarioError(f"unknown gait {self.gait!r} (gaits: {', '.join(GAITS)})")
-        if not math.isfinite(self.push):
-            raise ScenarioError(f"the push must be a finite impulse, got {self.push}")
-        self.scenario()
-        self.mapping()
-
-    @property
-    def tip_angle(self) -> float:
-        """θ in force, degrees: ``theta``, or the default of this loop size."""
-        return default_theta(self.modules) if self.theta is None else self.theta
-
-    @property
-    def label(self) -> str:
-        """What the loop runs: the gait's name, or ``hold``."""
-        return self.gait if self.controller else "hold"
-
-    def scenario(self, outputs: RollOutputs | None = None, *, gui: bool = False) -> ScenarioConfig:
-        """The engine's configuration of this run, writing ``outputs``."""
-        return ScenarioConfig(
-            modules=self.modules,
-            seconds=self.seconds,
-            seed=self.seed,
-            stance=GAITS[self.gait].stance,
-            rates=Rates(physics_hz=1.0 / self.physics.time_step, control_hz=self.control_hz),
-            sensors=SensorConfig(
-                kind="vector",
-                noise_std=self.noise_std,
-                tau=self.filter_tau,
-                dynamic=not self.inclinometer,
-            ),
-            network=NetworkConfig(latency=self.latency, loss=self.loss),
-            record=RecordConfig() if outputs is None else outputs.record_config(),
-            params=self.params,
-            physics=self.physics,
-            gui=gui,
-        )
-
-    def mapping(self) -> GaitMapping:
-        """The gait's mapping for this loop at `tip_angle` (`ScenarioError` if it has none)."""
-        theta = self.tip_angle
-        try:
-            return GAITS[self.gait].build(self.modules, theta, superbot_layout())
-        except KinematicsError as err:
-            raise ScenarioError(
-                f"the {self.gait} gait cannot run {self.modules} modules at θ = {theta:g}° "
-                f"(at most {_largest_loop(self.gait)} at the default θ): {err}"
-            ) from None
-
-    def to_json(self) -> dict[str, Any]:
-        """A JSON-ready dict (`dataclasses.asdict`); `from_json` reads it back."""
-        return asdict(self)
-
-    @classmethod
-    def from_json(cls, data: Mapping[str, Any]) -> RollConfig:
-        """The configuration `to_json` wrote (any field left out takes its default)."""
-        names = [f.name for f in fields(cls)]
-        unknown = sorted(set(data) - set(names))
-        if unknown:
-            raise ScenarioError(f"unknown roll option {unknown[0]!r} (options: {', '.join(names)})")
-        values = dict(data)
-        if "params" in values:
-            values["params"] = ModuleParams(**values["params"])
-        if "physics" in values:
-            values["physics"] = PhysicsSettings(**values["physics"])
-        return cls(**values)
-
-
 @dataclass(frozen=True, slots=True)
 class RollOutputs:
     """What a rolling run writes; ``None`` writes nothing of that kind.
@@ -274,7 +144,7 @@ class RollOutputs:
     """The timeline (`sim.plots`): modes, height, heading, speed."""
     summary: Path | None = None
     """The JSON summary: the engine's, the result under ``roll``, the `RollConfig` under
-    ``config``."""
+    ``config`` (`RollConfig.to_mapping`)."""
     positions: Path | None = None
     """A position-over-time PNG, the paper's speed drawn for reference."""
 
@@ -292,7 +162,7 @@ def run(config: RollConfig, outputs: RollOutputs | None = None, *, gui: bool = F
     """Roll the loop ``config`` describes for ``config.seconds`` of simulated time, measure it,
     and write ``outputs``; ``gui`` opens pybullet's window (it needs a display)."""
     outputs = outputs or RollOutputs()
-    scenario = config.scenario(outputs, gui=gui)
+    scenario = config.scenario(outputs.record_config(), gui=gui)
     if outputs.positions is not None:
         outputs.positions.parent.mkdir(parents=True, exist_ok=True)
     theta = config.tip_angle
@@ -310,7 +180,7 @@ def run(config: RollConfig, outputs: RollOutputs | None = None, *, gui: bool = F
             engine.at(PUSH_AT, lambda e: _push(e, push))
         stats = engine.run(write=False)
         result = _result(engine, stats, gait=label, theta=theta)
-        engine.write(stats, {"roll": result.to_json(), "config": config.to_json()})
+        engine.write(stats, {"roll": result.to_json(), "config": config.to_mapping()})
     if outputs.positions is not None:
         reference = (PAPER_SPEED, f"paper's hardware, 6 modules: {PAPER_SPEED} m/s")
         title = f"{config.modules}-module loop, {label} gait, θ = {theta:g}°"
@@ -318,18 +188,6 @@ def run(config: RollConfig, outputs: RollOutputs | None = None, *, gui: bool = F
             _positions(engine.recorder), outputs.positions, title=title, reference=reference
         )
     return result
-
-
-def _largest_loop(gait: str) -> int:
-    """The largest loop ``gait`` can run at the default θ of each size."""
-    largest = 6
-    for n in range(6, MAX_MODULES + 1, 2):
-        try:
-            GAITS[gait].build(n, default_theta(n), superbot_layout())
-        except KinematicsError:
-            continue
-        largest = n
-    return largest
 
 
 def _push(engine: Engine, impulse: float) -> None:

@@ -1,6 +1,8 @@
 """Scenario: a snake lying on its side curls into a loop, which stands itself up and rolls away.
 
-Section 7.3 of the paper. ``run(**options)`` is what ``rolltrack sim snake`` and the tests call.
+Section 7.3 of the paper. ``run(config, outputs)`` is what ``rolltrack sim snake`` and the
+tests call (a `sim.scenarios.configs.SnakeConfig`, and the `sim.scenarios.configs.Outputs` to
+write).
 A chain of ``modules`` lies on its LEFT or RIGHT faces (`sim.chain.build_chain`), straight or
 with every pitch and yaw bent by up to ``bend`` degrees (seeded), every module powered up at
 once and running `protocol.controller.program` -- the code the checker verifies -- through
@@ -22,21 +24,19 @@ from __future__ import annotations
 
 import math
 import random
-from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
 
 from protocol.automaton import Note
-from sim.chain import CAPTURE, STRAIGHT, EndSeeker, Side, build_chain
+from sim.chain import CAPTURE, STRAIGHT, EndSeeker, build_chain
 from sim.connectors import DockTolerance
 from sim.controllers import Angles
-from sim.curl import CURL_SECONDS, Curl, CurlHost
-from sim.gaits import DEFAULT_GAIT, GAITS, default_theta
+from sim.curl import Curl, CurlHost
+from sim.gaits import GAITS, default_theta
 from sim.layout import superbot_layout
-from sim.model import ModuleParams
 from sim.record import Camera, VideoRecorder
-from sim.scenarios.config import RecordConfig, ScenarioConfig, ScenarioError
+from sim.scenarios.config import ScenarioConfig
+from sim.scenarios.configs import CURL_SECONDS, MAX_BEND, Outputs, SnakeConfig
 from sim.scenarios.engine import Engine
 from sim.scenarios.hosted import MEMO, Watch, program_sensors
 from sim.scenarios.phases import PHASES, Phases, durations
@@ -44,12 +44,23 @@ from sim.scenarios.program import ProgramSetup, program_setup
 from sim.scenarios.recover import time_bound
 from sim.scenarios.snake_result import SnakeResult
 
-__all__ = ["CURL_SLACK", "MAX_BEND", "SnakeResult", "run", "snake_camera", "start_pose"]
+__all__ = [
+    "CURL_SECONDS",
+    "CURL_SLACK",
+    "FPS",
+    "MAX_BEND",
+    "Outputs",
+    "SnakeConfig",
+    "SnakeResult",
+    "run",
+    "snake_camera",
+    "start_pose",
+]
 
 CURL_SLACK = 3.0
 """Seconds allowed, beyond the curl's ramp, for the ends to latch and AC to hear them."""
-MAX_BEND = 30.0
-"""Largest starting bend of a joint, degrees (beyond, a bent snake may lie on itself)."""
+FPS = 20.0
+"""Frames of the video per simulated second, unless `Outputs.fps` says."""
 AFTER_ROLLED = 1.0
 """A run that succeeded goes on this long (simulated seconds), then stops."""
 
@@ -70,55 +81,40 @@ def snake_camera(modules: int, k: float, *, width: int = 320, height: int = 240)
     return Camera(width=width, height=height, distance=distance, yaw=30.0, pitch=-40.0, fov=fov)
 
 
-def run(
-    *,
-    modules: int = 6,
-    side: Side = "left",
-    bend: float = 0.0,
-    seed: int = 0,
-    table: str | None = None,
-    torque: float | None = None,
-    curl_seconds: float = CURL_SECONDS,
-    curl_into: int | None = None,
-    capture: DockTolerance = CAPTURE,
-    seconds: float | None = None,
-    gui: bool = False,
-    record: Path | None = None,
-    csv: Path | None = None,
-    plot: Path | None = None,
-    summary: Path | None = None,
-    fps: float = 20.0,
-    params: ModuleParams | None = None,
-    program: Mapping[str, Any] | None = None,
-    stop_when_rolled: bool = True,
-) -> SnakeResult:
-    """Lay a snake of ``modules`` on ``side``, tell it to curl into ``curl_into`` (default
-    ``modules``) and let the module program close, stand and roll it (module docstring)."""
-    _check(side, bend, curl_seconds, curl_into)
-    base = params or ModuleParams()
-    setup = program_setup(modules, table, params=base, torque=torque, **dict(program or {}))
-    bound = seconds if seconds is not None else snake_bound(setup, curl_seconds)
-    start = start_pose(modules, bend, seed)
-    config = ScenarioConfig(
+def run(config: SnakeConfig, outputs: Outputs | None = None, *, gui: bool = False) -> SnakeResult:
+    """Lay the snake of ``config`` on its side, tell it to curl into ``config.curl_into``
+    (default: its own size) and let the module program close, stand and roll it (module
+    docstring), writing ``outputs``."""
+    outputs = outputs or Outputs()
+    modules, side = config.modules, config.side
+    capture = config.capture or CAPTURE
+    setup = program_setup(
+        modules, config.table, params=config.params, torque=config.torque, **config.changes
+    )
+    curl_seconds = config.curl_seconds
+    bound = config.seconds if config.seconds is not None else snake_bound(setup, curl_seconds)
+    start = start_pose(modules, config.bend, config.seed)
+    fps = FPS if outputs.fps is None else outputs.fps
+    scenario = ScenarioConfig(
         modules=modules,
         seconds=bound,
-        seed=seed,
+        seed=config.seed,
         stance=side,
-        sensors=program_sensors(),
-        record=RecordConfig(trajectory=csv, summary=summary, video=record, plot=plot, fps=fps),
-        params=replace(base, torque=setup.torque),
+        sensors=program_sensors(config.fallen_hold),
+        record=outputs.record_config(fps),
+        params=replace(config.params, torque=setup.torque),
         gui=gui,
     )
     layout = superbot_layout()
-    gait = GAITS[DEFAULT_GAIT].build(modules, default_theta(modules), layout)
+    gait = GAITS[config.gait].build(modules, default_theta(modules), layout)
     host = CurlHost(setup.stack, start, gait=gait, duration=setup.duration, seconds=curl_seconds)
     engine = Engine(
-        config,
+        scenario,
         setup.stack,
         timeouts=setup.timeouts(),
         host=host,
         memo=MEMO,
-        build=lambda w: build_chain(w, modules, angles=start, params=config.params, side=side),
+        build=lambda w: build_chain(w, modules, angles=start, params=scenario.params, side=side),
     )
     with engine:
         k = layout.geometry.k
@@ -126,13 +122,12 @@ def run(
             engine.video = VideoRecorder(snake_camera(modules, k), fps=fps)
         seeker, phases = EndSeeker(capture), Phases(setup.stack)
         watch = Watch(setup, module_length=2 * k)
-        cmd = Curl(curl_into or modules)
+        cmd = Curl(config.curl_into or modules)
         engine.at(0.0, lambda e: _broadcast_curl(e, host, cmd))
         engine.watch(lambda e: _seek(e, seeker, phases))
         engine.watch(watch)
         engine.watch(lambda e: phases(e.world.time, e.bridge.states, e.bridge.notes))
-        if stop_when_rolled:
-            engine.watch(lambda e: _stop_after_rolling(e, watch))
+        engine.watch(lambda e: _stop_after_rolling(e, watch))
         stats = engine.run(write=False)
         events = phases.events(watch.stood, watch.rolled)
         tilt = engine.recorder.tilts[-1]
@@ -142,8 +137,8 @@ def run(
         result = SnakeResult(
             modules=modules,
             side=side,
-            bend=bend,
-            seed=seed,
+            bend=config.bend,
+            seed=config.seed,
             table=setup.table,
             torque=setup.torque,
             curl_into=cmd.modules,
@@ -173,24 +168,20 @@ def run(
             ticks=engine.describe(),
             schedule=setup.describe(),
         )
-        engine.write(stats, {"snake": result.to_json(), "program": setup.config.as_dict()})
+        engine.write(
+            stats,
+            {
+                "snake": result.to_json(),
+                "program": setup.config.as_dict(),
+                "config": config.to_mapping(),
+            },
+        )
     return result
 
 
 def snake_bound(setup: ProgramSetup, curl_seconds: float) -> float:
     """The stated bound: the curl's ramp and `CURL_SLACK`, then `recover.time_bound`."""
     return curl_seconds + CURL_SLACK + time_bound(setup)
-
-
-def _check(side: str, bend: float, curl_seconds: float, curl_into: int | None) -> None:
-    if side not in ("left", "right"):
-        raise ScenarioError(f"--side must be left or right, got {side!r}")
-    if not (math.isfinite(bend) and 0 <= bend <= MAX_BEND):
-        raise ScenarioError(f"--bend must be in [0, {MAX_BEND:g}] degrees, got {bend}")
-    if not (math.isfinite(curl_seconds) and 0 < curl_seconds <= 60):
-        raise ScenarioError(f"--curl-seconds must be in (0, 60], got {curl_seconds}")
-    if curl_into is not None and not 3 <= curl_into <= 40:
-        raise ScenarioError(f"the curl's loop size must be in 3..40, got {curl_into}")
 
 
 def _capture_text(capture: DockTolerance) -> str:
@@ -229,7 +220,7 @@ def demo_outputs(out: Path, *, fps: float = 4.0) -> list[Path]:
 
     video = out / ("snake_6.mp4" if can_write_mp4() else "snake_6.gif")
     summary = out / "snake_6.json"
-    result = run(table="printed", record=video, summary=summary, fps=fps)
+    result = run(SnakeConfig(table="printed"), Outputs(record=video, summary=summary, fps=fps))
     if not result.success:
         raise RuntimeError(f"the demo's snake failed: {result.failure()}")
     return [video, summary]

@@ -29,9 +29,9 @@ Spread = tuple[float, float, float] | None
 
 
 def _one(options: dict[str, Any]) -> dict[str, Any]:
-    from sim.scenarios.snake import run
+    from sim.scenarios.snake import SnakeConfig, run
 
-    return run(**options).to_json()
+    return run(SnakeConfig(**options)).to_json()
 
 
 def grid(
@@ -42,7 +42,8 @@ def grid(
     seeds: Iterable[int] = (0,),
     **options: Any,
 ) -> list[dict[str, Any]]:
-    """The options of every run (``options`` go to every run: ``torque``, ``table``...)."""
+    """The fields of every run's `sim.scenarios.configs.SnakeConfig` (``options`` go to every
+    run: ``torque``, ``table``...)."""
     return [
         {"modules": modules, "side": side, "bend": bend, "seed": seed, **options}
         for seed in seeds

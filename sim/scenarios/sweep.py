@@ -30,9 +30,9 @@ LeaderKind = Literal["all", "elected"]
 
 
 def _one(options: dict[str, Any]) -> dict[str, Any]:
-    from sim.scenarios.recover import run
+    from sim.scenarios.recover import RecoverConfig, run
 
-    result = run(**options)
+    result = run(RecoverConfig(**options))
     return result.to_json()
 
 
@@ -45,7 +45,7 @@ def grid(
     seeds: Iterable[int] = (0,),
     torque: float | None = None,
 ) -> list[dict[str, Any]]:
-    """The options of every run of the sweep."""
+    """The fields of every run's `sim.scenarios.configs.RecoverConfig`."""
     runs = []
     for seed in seeds:
         for side in sides:

@@ -1,8 +1,9 @@
 """Scenario: turning while rolling (section 5) -- the module program switches to the twist.
 
-``run(**options)`` is what ``rolltrack sim turn`` and the tests call. The loop stands on a
-module; every module runs the verified program (`protocol.controller.program`) from
-power-up, hosted as in `sim.scenarios.recover`: it detects the loop, sizes it, elects and
+``run(config, outputs)`` is what ``rolltrack sim turn`` and the tests call (a
+`sim.scenarios.configs.TurnConfig`, and the `sim.scenarios.configs.Outputs` to write). The
+loop stands on a module; every module runs the verified program (`protocol.controller.program`)
+from power-up, hosted as in `sim.scenarios.recover`: it detects the loop, sizes it, elects and
 rolls. `LEAD` seconds after every module is in ROLL, a TURN command is broadcast (the remote
 of section 7.1); the mode layer switches each module to TURN (at a landing: the
 ``switch_at_landing`` fix), and the host runs the turning gait (`sim.turning`) in TURN. The
@@ -23,7 +24,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -34,15 +34,15 @@ from protocol.modes import Mode, Remote
 from sim.compliance import COMPLIANCES, ConnectorSprings
 from sim.gaits import default_theta
 from sim.layout import superbot_layout
-from sim.model import ModuleParams
-from sim.scenarios.config import RecordConfig, ScenarioConfig, ScenarioError
+from sim.scenarios.config import ScenarioConfig, ScenarioError
+from sim.scenarios.configs import Outputs, TurnConfig
 from sim.scenarios.engine import Engine
 from sim.scenarios.hosted import hosted_engine, program_sensors, summary_numbers
 from sim.scenarios.program import program_setup
 from sim.scenarios.turn_measure import heading_fit, twist_reached
 from sim.turning import WEAK_TORQUE, turning_mapping
 
-__all__ = ["FALL_TILT_DEG", "LEAD", "SETTLE", "TurnResult", "run"]
+__all__ = ["FALL_TILT_DEG", "FPS", "LEAD", "SETTLE", "Outputs", "TurnConfig", "TurnResult", "run"]
 
 LEAD = 1.0
 """Seconds of rolling before the TURN command, at the least."""
@@ -61,6 +61,8 @@ SHORT_FIT = 4.0
 """Seconds of heading below which the rate is flagged as noisy in the text report."""
 START_BOUND = 10.0
 """Seconds the program may take to roll from power-up."""
+FPS = 10.0
+"""Frames of the video per simulated second, unless `Outputs.fps` says."""
 
 
 @dataclass
@@ -207,55 +209,47 @@ def _t(value: float | None) -> str:
     return "never" if value is None else f"{value:.2f} s"
 
 
-def run(
-    *,
-    modules: int = 6,
-    gamma: float = 10.0,
-    counter_balance: bool = True,
-    weak_motors: bool = False,
-    connectors: str = "rigid",
-    seconds: float = 8.0,
-    seed: int = 0,
-    switch_at_landing: bool = True,
-    command_at: float | None = None,
-    record: Path | None = None,
-    summary: Path | None = None,
-    csv: Path | None = None,
-    fps: float = 10.0,
-    params: ModuleParams | None = None,
-) -> TurnResult:
-    """Roll, get TURN, turn for ``seconds`` (module docstring); ``command_at`` sends TURN at
-    that simulated time instead of `LEAD` seconds after rolling."""
-    if connectors not in COMPLIANCES:
-        raise ScenarioError(f"--connectors must be one of {', '.join(COMPLIANCES)}")
-    base = params or ModuleParams()
-    setup = program_setup(modules, params=base, switch_at_landing=switch_at_landing)
-    config = ScenarioConfig(
+def run(config: TurnConfig, outputs: Outputs | None = None, *, gui: bool = False) -> TurnResult:
+    """Roll, get TURN, turn for ``config.seconds`` (module docstring), writing ``outputs``;
+    ``config.command_at`` sends TURN at that simulated time instead of `LEAD` seconds (and a
+    seeded spread) after rolling."""
+    outputs = outputs or Outputs()
+    modules, seconds, command_at = config.modules, config.seconds, config.command_at
+    changes: dict[str, Any] = config.changes | {"switch_at_landing": config.switch_at_landing}
+    setup = program_setup(
+        modules, config.table, params=config.params, torque=config.torque, **changes
+    )
+    scenario = ScenarioConfig(
         modules=modules,
         seconds=START_BOUND + LEAD + PHASE_SPREAD + seconds
         if command_at is None
         else command_at + seconds + 0.1,
-        seed=seed,
+        seed=config.seed,
         stance="module",
-        sensors=program_sensors(),
-        record=RecordConfig(trajectory=csv, summary=summary, video=record, fps=fps),
-        params=replace(base, torque=setup.torque),
+        sensors=program_sensors(config.fallen_hold),
+        record=outputs.record_config(FPS),
+        params=replace(config.params, torque=setup.torque),
+        gui=gui,
     )
     layout = superbot_layout()
     try:
         turn = turning_mapping(
-            modules, default_theta(modules), layout, gamma=gamma, counter_balance=counter_balance
+            modules,
+            default_theta(modules),
+            layout,
+            gamma=config.gamma,
+            counter_balance=config.counter_balance,
         )
     except ValueError as err:
         raise ScenarioError(str(err)) from None
-    engine, _ = hosted_engine(config, setup, turn_gait=turn)
+    engine, _ = hosted_engine(scenario, setup, gait=config.gait, turn_gait=turn)
     with engine:
-        stiffness = COMPLIANCES[connectors]
+        stiffness = COMPLIANCES[config.connectors]
         springs = None if stiffness is None else ConnectorSprings(engine.loop, stiffness)
         if springs is not None:
             engine.before_step(lambda e: springs.apply())
-        weak = setup.torque * WEAK_TORQUE if weak_motors else None
-        lead = LEAD + float(np.random.default_rng(seed).uniform()) * PHASE_SPREAD
+        weak = setup.torque * WEAK_TORQUE if config.weak_motors else None
+        lead = LEAD + float(np.random.default_rng(config.seed).uniform()) * PHASE_SPREAD
         watch = _Watch(seconds, command_at, weak, springs, lead)
         engine.watch(watch)
         stats = engine.run(write=False)
@@ -265,14 +259,14 @@ def run(
             stats.real_time_factor,
             stats.closure_error_max,
             modules=modules,
-            gamma=gamma,
-            counter_balance=counter_balance,
-            weak_motors=weak_motors,
-            connectors=connectors,
-            switch_at_landing=switch_at_landing,
-            seed=seed,
+            gamma=config.gamma,
+            counter_balance=config.counter_balance,
+            weak_motors=config.weak_motors,
+            connectors=config.connectors,
+            switch_at_landing=config.switch_at_landing,
+            seed=config.seed,
         )
-        engine.write(stats, {"turn": result.to_json()})
+        engine.write(stats, {"turn": result.to_json(), "config": config.to_mapping()})
     return result
 
 

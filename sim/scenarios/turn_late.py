@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from sim.scenarios.turn import TurnResult, run
+from sim.scenarios.turn import TurnConfig, TurnResult, run
 
 __all__ = ["AFTER", "PHASES", "late_study"]
 
@@ -39,13 +39,15 @@ def late_study(
         for phase in phases:
             out[name].append(
                 run(
-                    modules=modules,
-                    gamma=gamma,
-                    connectors=connectors,
-                    counter_balance=counter_balance,
-                    seconds=AFTER,
-                    switch_at_landing=at_landing,
-                    command_at=rolling_at + 1.0 + phase,
+                    TurnConfig(
+                        modules=modules,
+                        gamma=gamma,
+                        connectors=connectors,
+                        counter_balance=counter_balance,
+                        seconds=AFTER,
+                        switch_at_landing=at_landing,
+                        command_at=rolling_at + 1.0 + phase,
+                    )
                 )
             )
     return out

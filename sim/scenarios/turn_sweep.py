@@ -74,17 +74,19 @@ CELLS = tuple(cells())
 
 def run_cell(job: tuple[Cell, int]) -> dict[str, Any]:
     """One run of a cell at a seed, as a JSON row."""
-    from sim.scenarios.turn import run
+    from sim.scenarios.turn import TurnConfig, run
 
     (n, gamma, cb, weak, connectors), seed = job
     result = run(
-        modules=n,
-        gamma=gamma,
-        counter_balance=cb,
-        weak_motors=weak,
-        connectors=connectors,
-        seconds=SECONDS,
-        seed=seed,
+        TurnConfig(
+            modules=n,
+            gamma=gamma,
+            counter_balance=cb,
+            weak_motors=weak,
+            connectors=connectors,
+            seconds=SECONDS,
+            seed=seed,
+        )
     )
     row = result.to_json()
     row["track"] = [[round(x, 3), round(y, 3)] for x, y in result.track]

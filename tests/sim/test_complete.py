@@ -11,7 +11,7 @@ from sim.controllers import ReactiveGait
 from sim.gaits import GAITS, default_theta
 from sim.layout import superbot_layout
 from sim.orientation import SteadyFall
-from sim.scenarios.complete import PUSH, CompleteResult, push, run
+from sim.scenarios.complete import PUSH, CompleteConfig, CompleteResult, Outputs, push, run
 from sim.scenarios.config import ScenarioConfig, SensorConfig
 from sim.scenarios.engine import Engine
 
@@ -25,7 +25,7 @@ control steps in a row."""
 @pytest.fixture(scope="module")
 def complete(tmp_path_factory: pytest.TempPathFactory) -> tuple[CompleteResult, Path]:
     plot = tmp_path_factory.mktemp("complete") / "timeline.png"
-    return run(plot=plot), plot
+    return run(CompleteConfig(), Outputs(plot=plot)), plot
 
 
 def test_the_loop_rolls_is_knocked_flat_stands_up_and_obeys_turn_and_roll(

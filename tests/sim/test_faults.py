@@ -9,7 +9,7 @@ from protocol.orientation import Orientation
 from protocol.topology import End, Port
 from sim.bridge import Bridge
 from sim.scenarios.config import ScenarioError
-from sim.scenarios.faults import BREAK_FORCE, run
+from sim.scenarios.faults import BREAK_FORCE, FaultsConfig, run
 from sim.scenarios.program import program_setup
 
 pytestmark = pytest.mark.sim
@@ -19,7 +19,7 @@ IDLE_BOUND = 20 * (1 / 30)
 
 
 def test_a_connector_that_breaks_in_the_fold_up_opens_the_loop_and_every_module_idles() -> None:
-    result = run("break")
+    result = run(FaultsConfig(fault="break"))
     assert result.as_claimed, result.render()
     assert result.fired is not None and result.recover.connectors_broken >= 1
     assert result.bound == pytest.approx(IDLE_BOUND)
@@ -29,7 +29,7 @@ def test_a_connector_that_breaks_in_the_fold_up_opens_the_loop_and_every_module_
 
 
 def test_lost_recovery_messages_are_retransmitted_and_the_loop_still_stands() -> None:
-    result = run("loss-recovery", table="printed")
+    result = run(FaultsConfig(fault="loss-recovery", table="printed"))
     assert result.as_claimed, result.render()
     assert result.recover.messages_lost > 0 and result.retransmissions > 0
     assert result.recover.success
@@ -55,7 +55,7 @@ def test_a_rebooted_module_sizes_the_ring_alone_and_its_size_check_stops_the_rec
 
 
 def test_a_module_rebooted_in_the_fold_up_sizes_a_ring_of_2_rolls_and_stalls_the_rest() -> None:
-    result = run("restart", seconds=20.0)
+    result = run(FaultsConfig(fault="restart", seconds=20.0))
     assert result.module is not None
     learnt = [(kind, value) for _, kind, value in result.rebooted]
     assert ("size", "2") in learnt  # nobody else reruns ring size: it counts itself twice
@@ -66,14 +66,16 @@ def test_a_module_rebooted_in_the_fold_up_sizes_a_ring_of_2_rolls_and_stalls_the
 
 
 def test_bad_faults_are_refused() -> None:
-    with pytest.raises(ScenarioError, match="unknown fault"):
-        run("meteor")
+    with pytest.raises(ScenarioError, match="fault takes break, restart"):
+        FaultsConfig(fault="meteor")
+    with pytest.raises(ScenarioError, match="fault needs a value"):
+        FaultsConfig()
 
 
 def test_losing_messages_of_every_layer_keeps_opening_the_loop_for_loop_detection() -> None:
     # AC's window is P + D = 2 ticks: two lost probes in a row and a docked face reads
     # missing; with 12 docked ends at 5% loss that is about once a second.
-    result = run("loss", seconds=10.0)
+    result = run(FaultsConfig(fault="loss", seconds=10.0))
     assert result.recover.messages_lost > 0
     assert result.recover.idle_relapses >= 5
     assert not result.recover.success and not result.as_claimed

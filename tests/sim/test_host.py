@@ -16,9 +16,7 @@ from protocol.plan import Plan
 from protocol.recovery import RecoveryState
 from protocol.topology import End, Port
 from sim.bridge import Bridge
-from sim.commands import program as program_command
 from sim.host import ProgramHost, Ramp, largest_change, ramp_duration
-from sim.scenarios import faults
 from sim.scenarios.config import ScenarioError
 from sim.scenarios.program import program_setup, settle_ticks
 
@@ -131,11 +129,6 @@ def test_a_memoised_bridge_runs_the_program_exactly_as_without() -> None:
 
     assert run(0) == run(10_000)
     assert run(0) == run(50)  # a small cache evicts and still agrees
-
-
-def test_the_cli_states_the_fault_defaults_of_the_scenarios() -> None:
-    assert program_command.DEFAULT_LOSS == faults.LOSS
-    assert program_command.DEFAULT_BREAK_FORCE == faults.BREAK_FORCE
 
 
 def _falls_twice(stack: Any, n: int) -> int:

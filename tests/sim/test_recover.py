@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from sim.cli import main
-from sim.scenarios.recover import RecoverResult, run
+from sim.scenarios.recover import RecoverConfig, RecoverResult, run
 
 pytestmark = pytest.mark.sim
 
@@ -53,12 +53,13 @@ def test_the_program_stands_a_loop_flat_on_its_left_up_and_it_rolls_away(
     assert result["closure_error_max"] < CLOSURE  # type: ignore[operator]
     assert result["tracking_error"] < LAG_REPAIRED  # type: ignore[operator]
     assert set(result["final_modes"]) == {"ROLL"}  # type: ignore[arg-type]
+    assert result["config"] == RecoverConfig().to_mapping()  # the run that produced it
     assert plot.stat().st_size > 0
 
 
 @pytest.fixture(scope="module")
 def repaired_right() -> RecoverResult:
-    return run(side="right", leader=4, seed=1)
+    return run(RecoverConfig(side="right", leader=4, seed=1))
 
 
 def test_from_the_right_with_any_module_told_it_leads_it_stands_up_too(
@@ -76,14 +77,14 @@ def test_from_the_right_with_any_module_told_it_leads_it_stands_up_too(
 def test_the_printed_table_with_its_mirror_stands_the_loop_though_its_joints_miss_steps_5_to_8(
     side: str, leader: int | None
 ) -> None:
-    r = run(table="printed", side=side, leader=leader)  # type: ignore[arg-type]
+    r = run(RecoverConfig(table="printed", side=side, leader=leader))  # type: ignore[arg-type]
     assert r.success and r.steps == 9
     assert r.time_to_stand is not None and r.time_to_stand < 16.0
     assert r.tracking_error > LAG_PRINTED  # the loop cannot take the open poses
 
 
 def test_the_paper_s_one_table_leaves_a_loop_fallen_on_its_right_flat() -> None:
-    r = run(table="printed", side="right", one_table=True, seconds=16.0)
+    r = run(RecoverConfig(table="printed", side="right", one_table=True, seconds=16.0))
     assert r.one_table and not r.success
     assert r.time_to_stand is None
     assert r.terminated is not None  # the sequence ran to its end ...

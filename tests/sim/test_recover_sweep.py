@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from sim.scenarios.complete import CompleteConfig
 from sim.scenarios.complete import run as complete
 from sim.scenarios.sweep import recover_sweep, summarise
 
@@ -47,5 +48,5 @@ def test_eight_modules_stand_on_end_and_topple_out_of_their_plane_whatever_the_t
 
 
 def test_without_the_debounce_the_leader_of_a_pushed_loop_runs_the_other_side_s_table() -> None:
-    result = complete(fallen_hold=0.0)
+    result = complete(CompleteConfig(fallen_hold=0.0))
     assert not result.success and result.failed_phase == "recover"

@@ -7,7 +7,6 @@ import math
 import os
 import subprocess
 import sys
-from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +17,7 @@ from kinematics.superbot import Body, Face, body_transforms, face_transform
 from protocol.topology import End, Port
 from sim.bridge import Bridge, TokenRelay
 from sim.cli import build_parser, main
-from sim.commands.sim import ROLL_FLAGS, roll_options
+from sim.commands.sim import roll_options
 from sim.connectors import face_pose, quat_from_axis_angle
 from sim.layout import superbot_layout
 from sim.model import ModuleParams, SuperBotModule, build_loop
@@ -137,7 +136,7 @@ def test_sim_roll_writes_a_trajectory_a_summary_a_timeline_and_an_mp4(
     assert "1 tick = 1 control period = 33.3 ms" in capsys.readouterr().out
     summary = json.loads(table.with_suffix(".json").read_text())
     assert summary["roll"]["modules"] == 6 and summary["ticks"]["deadline"] == 1
-    assert RollConfig.from_json(summary["config"]) == RollConfig(seconds=0.5)
+    assert RollConfig.from_mapping(summary["config"]) == RollConfig(seconds=0.5)
     header = table.read_text().splitlines()[0].split(",")
     assert {"m5_yaw_target", "m5_yaw_torque", "m5_mode", "m5_step", "messages"} <= set(header)
     assert video.read_bytes()[4:8] == b"ftyp"  # an MP4 container
@@ -165,6 +164,7 @@ def test_sim_roll_prints_json_and_rejects_bad_options(capsys: pytest.CaptureFixt
     assert main(["sim", "roll", "--modules", "6", "--seconds", "0.5", "--format", "json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["modules"] == 6 and out["upright"] is True
+    assert RollConfig.from_mapping(out["config"]) == RollConfig(seconds=0.5)  # what ran
     assert main(["sim", "roll", "--modules", "7"]) == 2
     assert "even" in capsys.readouterr().err
     assert main(["sim", "roll", "--record", "out.png", "--seconds", "1"]) == 2
@@ -229,24 +229,25 @@ def test_the_roll_configuration_takes_its_defaults_from_the_parts_it_feeds() -> 
     assert config.tip_angle == 90.0 and config.gait == "corner" and config.label == "corner"
     assert RollConfig(controller=False).label == "hold"
     custom = RollConfig(modules=8, theta=100.0, params=ModuleParams(torque=4.0), loss=0.1)
-    assert RollConfig.from_json(json.loads(json.dumps(custom.to_json()))) == custom
+    assert RollConfig.from_mapping(json.loads(json.dumps(custom.to_mapping()))) == custom
 
 
 @pytest.mark.parametrize(
     ("options", "says"),
     [
-        ({"gait": "sideways"}, "unknown gait 'sideways'"),
-        ({"push": math.nan}, "the push must be a finite impulse"),
-        ({"modules": 7}, "--modules must be even"),
-        ({"seconds": 0.0}, "--seconds must be positive"),
-        ({"seed": -1}, "--seed must be at least 0"),
-        ({"control_hz": 500.0}, "the control rate"),
-        ({"noise_std": -1.0}, "sensor noise"),
-        ({"filter_tau": -1.0}, "filter time constant"),
-        ({"latency": -1.0}, "latency"),
-        ({"loss": 2.0}, "loss probability"),
-        ({"theta": 200.0}, "θ = 200°"),
-        ({"modules": 16}, "at most 14 at the default θ"),
+        ({"gait": "sideways"}, "gait takes corner, left-on-side, .* got 'sideways'"),
+        ({"push": math.nan}, "push must be finite"),
+        ({"modules": 7}, "modules must be even"),
+        ({"seconds": 0.0}, "seconds must be positive"),
+        ({"seed": -1}, "seed must be at least 0"),
+        ({"control_hz": 500.0}, "control_hz must be at most the physics rate"),
+        ({"noise_std": -1.0}, "noise_std must be at least 0"),
+        ({"filter_tau": -1.0}, "filter_tau must be at least 0"),
+        ({"latency": -1.0}, "latency must be at least 0"),
+        ({"loss": 2.0}, "loss must be at most 1"),
+        ({"theta": 200.0}, "theta 200: .*θ = 200°"),
+        ({"modules": 16}, "modules 16: .*at most 14 at the default θ"),
+        ({"params": {"torque": 4.0, "tork": 1.0}}, "params: unknown field 'tork'"),
     ],
 )
 def test_a_bad_roll_configuration_is_one_error_naming_the_field(
@@ -261,16 +262,14 @@ def test_bad_roll_outputs_are_refused_before_a_run(tmp_path: Path) -> None:
         RollOutputs(record=tmp_path / "out.png")
     with pytest.raises(ScenarioError, match="both write"):
         RollOutputs(csv=tmp_path / "x.csv", summary=tmp_path / "x.csv")
-    with pytest.raises(ScenarioError, match="unknown roll option 'speed'"):
-        RollConfig.from_json({"speed": 1.0})
+    with pytest.raises(ScenarioError, match="unknown field 'speed'"):
+        RollConfig.from_mapping({"speed": 1.0})
 
 
 def test_sim_roll_declares_no_defaults_of_its_own() -> None:
+    # its flags are generated from RollConfig: what is not typed is the field's default
     parser, _ = build_parser()
-    names = {f.name for f in fields(RollConfig)}
-    assert set(ROLL_FLAGS.values()) <= names
     args = parser.parse_args(["sim", "roll"])
-    assert all(getattr(args, dest) is None for dest in ROLL_FLAGS)
     assert roll_options(args) == (RollConfig(), RollOutputs())
     argv = ["sim", "roll", "-n", "8", "--noise", "0.2", "--gait", "nearest", "--csv", "r.csv"]
     config, outputs = roll_options(parser.parse_args(argv))

@@ -12,9 +12,8 @@ import pytest
 
 from sim.chain import CAPTURE, Side
 from sim.cli import main
-from sim.commands.snake import MAX_BEND as COMMAND_MAX_BEND
 from sim.scenarios.phases import PHASES, durations
-from sim.scenarios.snake import MAX_BEND, run
+from sim.scenarios.snake import MAX_BEND, SnakeConfig, run
 from sim.scenarios.snake_sweep import grid, snake_sweep, summarise
 
 pytestmark = pytest.mark.sim
@@ -65,14 +64,14 @@ def test_the_curl_brings_the_ends_well_inside_the_capture_range(
 
 
 def test_told_the_wrong_size_the_snake_curls_into_an_arc_that_never_closes_and_stays_idle() -> None:
-    r = run(curl_into=8, seconds=5.0)
+    r = run(SnakeConfig(curl_into=8, seconds=5.0))
     assert not r.closed and not r.success and r.docks == 0
     assert set(r.final_modes) == {"IDLE"} and r.sizes == (None,) * 6
     assert r.closest_gap is not None and r.closest_gap > 0.2
 
 
 def test_with_five_newton_metre_joints_floor_friction_stops_the_middle_joints_short() -> None:
-    r = run(torque=5.0, seconds=5.0)
+    r = run(SnakeConfig(torque=5.0, seconds=5.0))
     assert not r.closed and set(r.final_modes) == {"IDLE"}
     assert r.closest_gap is not None and r.closest_gap > CAPTURE.distance
 
@@ -106,7 +105,11 @@ def test_bad_input_is_one_line_and_exit_2(
 
 
 def test_the_command_refuses_the_bend_the_scenario_refuses() -> None:
-    assert COMMAND_MAX_BEND == MAX_BEND
+    # one bound, the configuration's: the command's --bend is generated from it
+    assert SnakeConfig.fields()["bend"][2].high == MAX_BEND
+    SnakeConfig(bend=MAX_BEND)
+    with pytest.raises(ValueError, match=r"bend must be in \[0, 30\] degrees"):
+        SnakeConfig(bend=MAX_BEND + 0.1)
 
 
 def test_the_curl_is_the_idle_behaviour_of_a_commanded_module_and_needs_no_ids() -> None:
@@ -150,7 +153,7 @@ def test_six_module_snakes_close_stand_and_roll_from_either_side_straight_or_ben
 def test_at_their_plan_s_torque_eight_and_ten_module_snakes_stall_before_their_ends_meet(
     modules: int, torque: float
 ) -> None:
-    r = run(modules=modules, seconds=5.0)
+    r = run(SnakeConfig(modules=modules, seconds=5.0))
     assert r.torque == torque and not r.closed
     assert set(r.final_modes) == {"IDLE"}
 
@@ -165,7 +168,7 @@ def test_with_16_n_m_joints_ten_module_snakes_close_stand_and_roll_from_either_s
 
 @pytest.mark.long
 def test_with_10_n_m_joints_an_eight_module_snake_closes_but_its_plan_does_not_stand_it() -> None:
-    r = run(modules=8, torque=10.0)
+    r = run(SnakeConfig(modules=8, torque=10.0))
     assert r.closed and r.sizes == (8,) * 8 and r.leader is not None
     assert not r.success and r.events["recover"] is None and r.final_tilt > 70.0
 
@@ -182,8 +185,8 @@ def test_the_curl_closes_only_with_about_the_torque_that_drags_half_the_snake_ov
     modules: int, weak: float, strong: float
 ) -> None:
     assert weak <= FRICTION_TORQUE[modules] * 1.05 and strong >= FRICTION_TORQUE[modules] * 0.95
-    assert not run(modules=modules, torque=weak, seconds=5.0).closed
-    assert run(modules=modules, torque=strong, seconds=5.0).closed
+    assert not run(SnakeConfig(modules=modules, torque=weak, seconds=5.0)).closed
+    assert run(SnakeConfig(modules=modules, torque=strong, seconds=5.0)).closed
 
 
 @pytest.mark.long
@@ -192,14 +195,14 @@ def test_the_curl_leaves_the_ends_about_a_millimetre_apart_so_a_half_millimetre_
 ):
     from sim.connectors import DockTolerance
 
-    assert run(capture=DockTolerance(distance=0.001), seconds=5.0).closed
-    missed = run(capture=DockTolerance(distance=0.0005), seconds=5.0)
+    assert run(SnakeConfig(capture=DockTolerance(distance=0.001), seconds=5.0)).closed
+    missed = run(SnakeConfig(capture=DockTolerance(distance=0.0005), seconds=5.0))
     assert not missed.closed and missed.closest_gap is not None and missed.closest_gap > 0.0005
 
 
 @pytest.mark.long
 def test_a_quarter_second_curl_also_closes_stands_and_rolls() -> None:
-    r = run(curl_seconds=0.25)
+    r = run(SnakeConfig(curl_seconds=0.25))
     assert r.success and r.docks == 1
     assert r.events["curl"] is not None and r.events["curl"] < 1.0
 
@@ -220,7 +223,7 @@ def test_the_demo_step_films_a_snake_that_closes_stands_with_the_printed_table_a
 @pytest.mark.parametrize("side", ["left", "right"])
 def test_snakes_bent_by_up_to_the_largest_bend_all_latch_at_the_end_of_the_curl(side: Side) -> None:
     for seed in range(6):
-        r = run(bend=MAX_BEND, side=side, seed=seed, seconds=4.0)
+        r = run(SnakeConfig(bend=MAX_BEND, side=side, seed=seed, seconds=4.0))
         assert r.closed and r.docks == 1
         assert r.closest_gap is not None and r.closest_gap < CAPTURE.distance / 3
         assert r.events["curl"] is not None and CURL_DONE[0] <= r.events["curl"] <= CURL_DONE[1]

@@ -20,11 +20,11 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from kinematics.turning import GAMMA_LIMIT
-from sim.commands.turn import CONNECTOR_CHOICES, MAX_GAMMA
 from sim.compliance import COMPLIANCES, rotation_vectors
 from sim.gaits import default_theta
 from sim.layout import superbot_layout
-from sim.scenarios.turn import TurnResult, run
+from sim.scenarios.configs import BREAK_FORCE, MAX_GAMMA
+from sim.scenarios.turn import Outputs, TurnConfig, TurnResult, run
 from sim.scenarios.turn_late import late_study, tally
 from sim.scenarios.turn_measure import heading_fit
 from sim.scenarios.turn_sweep import SECONDS, run_cell
@@ -74,8 +74,10 @@ def test_the_turning_pose_twists_the_next_two_to_land_and_counter_balances_the_d
 
 
 def test_the_cli_caps_match_the_library() -> None:
-    assert MAX_GAMMA == GAMMA_LIMIT
-    assert tuple(COMPLIANCES) == CONNECTOR_CHOICES
+    # the command's --gamma and --connectors are generated from these fields
+    fields = TurnConfig.fields()
+    assert MAX_GAMMA == GAMMA_LIMIT == fields["gamma"][2].high == -(fields["gamma"][2].low or 0)
+    assert tuple(COMPLIANCES) == fields["connectors"][2].choices
 
 
 def test_rotation_vectors_agree_with_scipy() -> None:
@@ -127,7 +129,7 @@ def test_bad_input_is_one_line_and_exit_2(argv: list[str]) -> None:
 @pytest.fixture(scope="module")
 def rigid() -> TurnResult:
     """The sweep's cell: 6 modules, gamma 5, counter-balance on, rigid connectors, seed 0."""
-    return run(modules=6, gamma=5.0, seconds=SECONDS, seed=0)
+    return run(TurnConfig(modules=6, gamma=5.0, seconds=SECONDS, seed=0))
 
 
 def test_every_module_switches_to_turn_and_twists_its_roll_joint(rigid: TurnResult) -> None:
@@ -156,7 +158,7 @@ def test_a_run_reproduces_its_committed_sweep_row(rigid: TurnResult) -> None:
 def test_the_sign_of_gamma_sets_the_direction_of_the_turn(gamma: float) -> None:
     """findings: over 12 s (rigid, seed 0) gamma +5 turns clockwise seen from above and
     gamma -5 anticlockwise, each at 2 to 15 deg/s."""
-    result = run(modules=6, gamma=gamma, seconds=12.0, seed=0)
+    result = run(TurnConfig(modules=6, gamma=gamma, seconds=12.0, seed=0))
     assert not result.fell
     assert 2.0 <= abs(result.deg_per_s) <= 15.0
     assert math.copysign(1.0, result.deg_per_s) == -math.copysign(1.0, gamma)
@@ -165,9 +167,9 @@ def test_the_sign_of_gamma_sets_the_direction_of_the_turn(gamma: float) -> None:
 def test_springs_hold_a_rolling_loop_and_let_the_joints_twist_further() -> None:
     """findings: the soft springs hold a loop that rolls (gamma 0: no fall, faces under 2 cm
     apart); at gamma 5 the joints reach more of the twist than with the rigid constraint."""
-    straight = run(modules=6, gamma=0.0, connectors="soft", seconds=2.0)
+    straight = run(TurnConfig(modules=6, gamma=0.0, connectors="soft", seconds=2.0))
     assert not straight.fell and straight.closure_error_max < 0.02
-    twisted = run(modules=6, gamma=5.0, connectors="soft", seconds=1.5)
+    twisted = run(TurnConfig(modules=6, gamma=5.0, connectors="soft", seconds=1.5))
     assert twisted.twist_reached > 0.7
 
 
@@ -195,6 +197,7 @@ def test_the_cli_reports_json_and_exits_0_when_it_stays_up() -> None:
     data = json.loads(done.stdout)
     assert data["fell"] is False and data["commanded_at"] is not None
     assert {"deg_per_s", "deg_per_m", "radius", "load_turn"} <= set(data)
+    assert TurnConfig.from_mapping(data["config"]) == TurnConfig(gamma=0.0, seconds=1.0)
 
 
 # -- the committed sweep (docs/turning/sweep.json): what the findings read off it ----------------
@@ -256,8 +259,6 @@ def test_sweep_turning_loads_rigid_connectors_beyond_the_break_force() -> None:
     """findings: rigid, the largest connector load rises from 385 N rolling to 877 N turning
     (6 modules), 1,067 N (8) and 1,434 N (10) -- past the 600 N at which `sim faults break`
     breaks a connector; springs keep every turning load under 510 N."""
-    from sim.commands.program import DEFAULT_BREAK_FORCE
-
     summary = _sweep()["summary"]
     peak = {
         n: max(c["load_turn_max"] for c in summary if c["modules"] == n and c["connectors"] == k)
@@ -265,7 +266,7 @@ def test_sweep_turning_loads_rigid_connectors_beyond_the_break_force() -> None:
         for k in ("rigid",)
     }
     assert peak == pytest.approx({6: 876.6, 8: 1067.1, 10: 1434.3}, abs=0.1)
-    assert min(peak.values()) > DEFAULT_BREAK_FORCE
+    assert min(peak.values()) > BREAK_FORCE
     soft = max(c["load_turn_max"] for c in summary if c["connectors"] == "soft")
     assert soft < 510.0
 
@@ -324,7 +325,7 @@ def test_a_rolling_module_reads_tipping_in_about_two_samples_in_five(tmp_path: P
     """findings: while six modules roll, a module reads TIPPING (its reading outside 0.5-1.5 g)
     in about 40 % of the samples (20 a second; between 25 and 55 % here, every module)."""
     table = tmp_path / "roll.csv"
-    result = run(modules=6, gamma=0.0, seconds=3.0, csv=table)
+    result = run(TurnConfig(modules=6, gamma=0.0, seconds=3.0), Outputs(csv=table))
     assert result.rolling_at is not None
     with table.open() as f:
         rows = [r for r in csv.DictReader(f) if float(r["t"]) > result.rolling_at]
