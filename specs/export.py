@@ -14,6 +14,14 @@ prints both answers side by side (exit 1 when they differ).
   until it, fastest and slowest schedule.
 - ``recovery``: hop-counted recovery with each message lost with probability ``loss``:
   P(every module learns the end), expected ticks, fastest and slowest.
+
+Each study is configured by a `specs.export_config` dataclass (the ``rolltrack export`` flags
+are generated from it); `study_of` builds the study a configuration names:
+
+>>> from specs.export_config import RingSizeExportConfig
+>>> s = study_of(RingSizeExportConfig(modules=3, ids=2))
+>>> s.title, [q.ours for q in s.queries]
+('Itai-Rodeh ring size, ring of 3, ids 1..2, fifo links', [Fraction(1, 4)])
 """
 
 from __future__ import annotations
@@ -26,8 +34,20 @@ from typing import Any, Literal
 from protocol.checker.export import Exported, export
 from protocol.checker.markov import Chain, expected_reward, probability
 from protocol.checker.rewards import expected_reward_exact, reward_bounded, rewards_of
+from specs.export_config import EXPORTS, ExportConfig
+from specs.study_config import bounded
 
-__all__ = ["STUDIES", "Query", "Study", "compare", "election", "loop", "recovery", "ringsize"]
+__all__ = [
+    "STUDIES",
+    "Query",
+    "Study",
+    "compare",
+    "election",
+    "loop",
+    "recovery",
+    "ringsize",
+    "study_of",
+]
 
 Number = Fraction | float
 Objective = Literal["min", "max"]
@@ -212,6 +232,13 @@ STUDIES: dict[str, Callable[..., Study]] = {
 """Study name -> builder (keyword arguments as the ``rolltrack export`` flags). ``exact``:
 our engine's exact rational arithmetic (None: exact up to `markov.EXACT_LIMIT` states, floating
 point beyond, as the analyses do)."""
+
+
+def study_of(config: ExportConfig) -> Study:
+    """The study ``config`` configures (`specs.export_config`), built by its builder in
+    `STUDIES`, with ``config.max_memory`` in force (`specs.study_config.bounded`)."""
+    with bounded(config):
+        return STUDIES[EXPORTS.name_of(config)](**config.arguments())
 
 
 # -- comparison ----------------------------------------------------------------------------------

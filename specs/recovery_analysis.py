@@ -9,6 +9,8 @@
   the expected ticks until every module knows recovery has ended, over the schedulers that
   deliver as late or as early as the deadline allows (max and min), and for the paper's
   reading, which cannot retransmit, the probability that recovery ends at all.
+- `RecoveryAnalysis`: both, as ``rolltrack analyze recovery`` reports them
+  (`specs.analyses.recovery`, configured by `specs.analysis_config.RecoveryAnalysisConfig`).
 
 Examples
 --------
@@ -39,6 +41,7 @@ from specs.views import layers
 
 __all__ = [
     "LossyReceipt",
+    "RecoveryAnalysis",
     "RecoveryTime",
     "every_module_ended",
     "expected_ticks",
@@ -177,6 +180,17 @@ class RecoveryTime:
     best: Fraction | float | None  # expected ticks, the fastest scheduler
 
 
+@dataclass(frozen=True)
+class RecoveryAnalysis:
+    """The worst case (`worst_ticks`) with its closed form (`worst_formula`), and, when
+    messages are lost, the expected ticks (`expected_ticks`; None without loss)."""
+
+    advance: Advance
+    worst: Settling
+    formula: int
+    timed: RecoveryTime | None = None
+
+
 def expected_ticks(
     n: int,
     reading: str,
@@ -247,89 +261,3 @@ def lossy_recovery_chain(
     if not exp.complete:
         raise SpecError(f"the lossy recovery model outgrew {max_states:,} states")
     return chain_of(exp)
-
-
-# -- rolltrack analyze recovery --------------------------------------------------------------------
-def register_analysis(models: Any) -> None:
-    """Add ``analyze recovery`` to the ``analyze`` subcommands."""
-    r = models.add_parser(
-        "recovery",
-        help="hop-counted recovery: worst-case and expected ticks to the end",
-        description="How long recovery takes: the worst case over every schedule (ticks, and "
-        "seconds at a given tick length), and the expected ticks when each message is lost "
-        "with probability --loss (the fixed reading retransmits; the paper's cannot).",
-    )
-    r.add_argument("--modules", "-n", type=int, required=True, metavar="N")
-    r.add_argument("--reading", choices=("paper", "fixed"), default="paper")
-    r.add_argument("--advance", choices=[a.value for a in Advance])
-    r.add_argument("--steps", type=int, default=9, metavar="K", help="steps (Table 3: 9)")
-    r.add_argument("--delay", type=int, default=1, metavar="D", help="delivery deadline")
-    r.add_argument("--period", type=int, metavar="P", help="timer ticks (default (N-1)D+1)")
-    r.add_argument("--settle", type=int, default=1, metavar="S", help="settle ticks")
-    r.add_argument("--loss", default="0", metavar="P", help="loss probability, e.g. 1/10")
-    r.add_argument("--tick", type=float, default=1 / 30, metavar="SECONDS", help="seconds per tick")
-    r.add_argument("--format", choices=("text", "json"), default="text")
-    r.set_defaults(handler=_analyze)
-
-
-def _analyze(args: Any) -> int:
-    import json
-
-    n, steps, delay = args.modules, args.steps, args.delay
-    if not 2 <= n <= 16:
-        raise SpecError(f"--modules must be 2..16, got {n}")
-    if not 1 <= steps <= 60:
-        raise SpecError(f"--steps must be 1..60, got {steps}")
-    if not 0 <= delay <= 10 or args.settle < 0 or (args.period is not None and args.period < 1):
-        raise SpecError("needs 0 <= --delay <= 10, --settle >= 0 and --period >= 1")
-    if not args.tick > 0:
-        raise SpecError(f"--tick must be positive, got {args.tick}")
-    try:
-        loss = Fraction(args.loss)
-    except (ValueError, ZeroDivisionError):
-        raise SpecError(
-            f"--loss takes a probability such as 0.1 or 1/10, got {args.loss!r}"
-        ) from None
-    default = Advance.TIMER if args.reading == "paper" else Advance.SETTLE
-    advance = Advance(args.advance) if args.advance else default
-    options: dict[str, Any] = {"steps": steps, "delay": delay, "settle": args.settle}
-    worst = worst_ticks(n, args.reading, advance, period=args.period, **options)
-    formula = worst_formula(n, args.reading, advance, period=args.period, **options)
-    data: dict[str, Any] = {
-        "modules": n,
-        "reading": args.reading,
-        "advance": advance.value,
-        "worst_ticks": worst.bound,
-        "formula": formula,
-        "worst_seconds": None if worst.bound is None else worst.bound * args.tick,
-    }
-    lines = [
-        f"recovery of {n} modules, {args.reading} reading, {advance.value}, {steps} steps, "
-        f"D = {delay}",
-        f"worst case: {worst.bound} ticks ({data['worst_seconds']:.2f} s at "
-        f"{args.tick:.4g} s a tick); closed form {formula}",
-    ]
-    if loss:
-        timed = expected_ticks(n, args.reading, advance, loss=loss, **options)
-        data |= {
-            "loss": str(loss),
-            "completes": str(timed.completes),
-            "expected_ticks_max": None if timed.worst is None else float(timed.worst),
-            "expected_ticks_min": None if timed.best is None else float(timed.best),
-        }
-        if timed.worst is None:
-            lines.append(
-                f"loss {loss}: recovery ends with probability {float(timed.completes):.6g} "
-                "(no retransmission: every message must arrive)"
-            )
-        else:
-            assert timed.best is not None
-            lines.append(
-                f"loss {loss}: expected {float(timed.best):.2f} to {float(timed.worst):.2f} "
-                f"ticks (fastest and slowest scheduler), {timed.states:,} states"
-            )
-    if args.format == "json":
-        print(json.dumps(data, indent=2))
-    else:
-        print("\n".join(lines))
-    return 0

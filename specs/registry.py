@@ -35,6 +35,7 @@ __all__ = [
     "ModelSpec",
     "SpecError",
     "build",
+    "draws_fit",
     "get",
     "models",
     "register",
@@ -55,16 +56,22 @@ MODEL_MODULES: tuple[str, ...] = (
 """Modules whose import registers models, in the order ``rolltrack check --help`` lists them."""
 
 
-def require_affordable(n: int, ids: int, max_states: int | None) -> None:
-    """Refuse before exploring when ``n`` modules drawing from ``1..ids`` outgrow the budget.
-
-    Every module draws at once, so even up to rotation there are at least ``ids^n / n``
-    distinct states; building them would exhaust memory before any budget is checked.
-    """
+def draws_fit(n: int, ids: int, max_states: int | None) -> bool:
+    """Whether the first draws of ``n`` modules from ``1..ids`` fit in ``max_states`` (default
+    `MAX_STATES`): every module draws at once, so even up to rotation there are at least
+    ``ids^n / n`` distinct states, and building them would exhaust memory before any budget
+    is checked (`require_affordable` refuses them)."""
     import math
 
     budget = max(max_states if max_states is not None else MAX_STATES, 1)
-    if n >= 1 and ids >= 1 and n * math.log(ids) > math.log(budget * n):
+    return not (n >= 1 and ids >= 1 and n * math.log(ids) > math.log(budget * n))
+
+
+def require_affordable(n: int, ids: int, max_states: int | None) -> None:
+    """Refuse before exploring when ``n`` modules drawing from ``1..ids`` outgrow the budget
+    (`draws_fit`)."""
+    budget = max(max_states if max_states is not None else MAX_STATES, 1)
+    if not draws_fit(n, ids, max_states):
         raise SpecError(
             f"{n} modules drawing from 1..{ids} give {ids}^{n} first draws, more than "
             f"--max-states {budget:,} allows; choose a smaller ring or id range"

@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any
+from typing import Any, NamedTuple
 
 from protocol.automaton import Stack, Tagged
 from protocol.checker import Bounds, Symmetry, check, explore
@@ -40,6 +40,7 @@ from specs.registry import Built, ModelSpec, SpecError, register
 from specs.toys import ring
 
 __all__ = [
+    "ComposedError",
     "ErrorProbability",
     "composed_error",
     "composed_properties",
@@ -323,16 +324,26 @@ def _clamp_election_hops(cap: int) -> Abstraction:
     return abstract
 
 
+class ComposedError(NamedTuple):
+    """P(the composition does not end with one leader and every other module passive), min
+    and max over schedulers, and the number of states explored."""
+
+    low: Fraction | float
+    high: Fraction | float
+    states: int
+
+
 def composed_error(
     n: int, ids: int, *, quiet: int, deadline: int, bounds: Bounds | None = None
-) -> tuple[Fraction | float, Fraction | float, int]:
+) -> ComposedError:
     """P(the pair does not end with one leader and every other module passive): min, max over
     schedulers (the scheduler chooses delivery delays), and the number of states."""
     system = composed_system(n, ids, quiet=quiet, deadline=deadline)
     exp = explore(system, symmetry=Symmetry(system), edges=False, bounds=bounds or Bounds())
     chain = chain_of(exp)
     good = chain.states_where(_settled)
-    return 1 - _reach(chain, good, "max"), 1 - _reach(chain, good, "min"), len(exp.graph)
+    low, high = 1 - _reach(chain, good, "max"), 1 - _reach(chain, good, "min")
+    return ComposedError(low, high, len(exp.graph))
 
 
 def _reach(chain: Chain, target: frozenset[int], objective: str) -> Fraction | float:

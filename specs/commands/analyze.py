@@ -7,9 +7,17 @@
 - ``analyze compose --modules N --ids R --quiet Q --delay D``: ring size with the quiet
   period, then election on the learned size: the probability it does not end well;
 - ``analyze prism-sle --modules N --ids K``: the PRISM synchronous leader election case study
-  rebuilt from our automata, next to the published value.
+  rebuilt from our automata, next to the published value;
+- ``analyze recovery --modules N``: worst-case and expected ticks of hop-counted recovery.
 
-Tables for people, ``--format json`` for machines; exit 2 with one line on bad input.
+Each study's flags are generated from its configuration (`specs.analysis_config`) and run by
+`specs.analyses.analyse`, so a script gets the same numbers and the same refusals.
+``--config FILE`` reads the configuration from a file (flags typed beside it win),
+``--save-config FILE`` writes it, and every ``--format json`` result records it under
+``config`` (``analysis`` and the fields: a file ``--config`` reads back).
+
+Tables for people, ``--format json`` for machines; exit 2 with one line on bad input, 3 when
+``--max-states`` or ``--max-memory`` stopped the exploration.
 """
 
 from __future__ import annotations
@@ -17,28 +25,65 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
 from fractions import Fraction
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
-from protocol.checker import Bounds
 from protocol.checker.markov import MarkovError
-from protocol.commands.guard import cap, require
-from protocol.election import Rounds
-from protocol.network import NetworkError, Order
-from specs.config import MAX_DEADLINE, MAX_TICKS
-from specs.registry import MAX_STATES, SpecError, require_affordable
-
-__all__ = ["INPUT_ERRORS", "MAX_STATES", "register"]
-
-INPUT_ERRORS: tuple[type[Exception], ...] = (SpecError, NetworkError, MarkovError)
-
-MAX_EXACT_IDS = 16
-"""Beyond this id range the exact solver's fractions grow too large to finish in minutes."""
-
-_NEVER = (
-    "with ids 1..1 every module draws the same id every round: no leader is ever elected "
-    "(P = 0, expected rounds infinite)"
+from protocol.commands.guard import check_outputs
+from protocol.commands.options import config_from
+from protocol.config import Config, ConfigError, option
+from protocol.network import NetworkError
+from specs.analysis_config import (
+    ANALYSES,
+    AnalysisConfig,
+    ComposeAnalysisConfig,
+    ElectionAnalysisConfig,
+    PrismSleConfig,
+    RecoveryAnalysisConfig,
+    RingSizeAnalysisConfig,
 )
+from specs.commands.studies import add_study, save_record, study_config
+from specs.registry import MAX_STATES, SpecError
+
+if TYPE_CHECKING:
+    from specs.election_analysis import ElectionAnalysis
+    from specs.prism_sle import SyncAnalysis
+    from specs.recovery_analysis import RecoveryAnalysis
+    from specs.ringsize import ComposedError, ErrorProbability
+    from specs.ringsize_sampling import ErrorSample
+
+__all__ = ["INPUT_ERRORS", "MAX_STATES", "Output", "register"]
+
+INPUT_ERRORS: tuple[type[Exception], ...] = (SpecError, NetworkError, MarkovError, ConfigError)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Output(Config):
+    """How ``analyze`` prints its result (not part of the study's configuration)."""
+
+    format: str = option(
+        "text", "a table for people, or JSON for machines", choices=("text", "json")
+    )
+
+
+Lines = tuple[dict[str, Any], list[str]]
+"""A result as JSON data and as the lines of its table."""
+
+_HELP = {
+    "election": "Itai-Rodeh election: expected rounds, P(within L)",
+    "ringsize": "Itai-Rodeh ring size: P(final estimate wrong)",
+    "compose": "ring size (quiet period) then election",
+    "prism-sle": "PRISM synchronous leader election, with our automata",
+    "recovery": "hop-counted recovery: worst-case and expected ticks to the end",
+}
+
+_DESCRIPTION = {
+    "recovery": "How long recovery takes: the worst case over every schedule (ticks, and "
+    "seconds at a given tick length), and the expected ticks when each message is lost "
+    "with probability --loss (the fixed reading retransmits; the paper's cannot).",
+}
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -48,62 +93,31 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="Exact Markov analysis of an explored model (fractions, min and max over "
         "schedulers where the schedule matters).",
     )
-    models = p.add_subparsers(dest="analysis", metavar="MODEL", parser_class=type(p))
-    models.required = True
-    e = models.add_parser("election", help="Itai-Rodeh election: expected rounds, P(within L)")
-    _common(e, ids_help="ids drawn from 1..K (default N)")
-    e.add_argument("--rounds", choices=[r.value for r in Rounds], default=Rounds.NUMBERS.value)
-    e.set_defaults(handler=_election)
-    r = models.add_parser("ringsize", help="Itai-Rodeh ring size: P(final estimate wrong)")
-    _common(r, ids_help="ids drawn from 1..R", required=True)
-    r.add_argument(
-        "--sample",
-        type=int,
-        metavar="RUNS",
-        help="estimate from RUNS seeded random runs (95%% interval) instead of exploring",
-    )
-    r.add_argument("--seed", type=int, default=0, help="seed of --sample (default 0)")
-    r.set_defaults(handler=_ringsize)
-    c = models.add_parser("compose", help="ring size (quiet period) then election")
-    _common(c, ids_help="ring-size ids drawn from 1..R", required=True, links=False)
-    c.add_argument("--quiet", type=int, required=True, metavar="Q", help="quiet ticks to decide")
-    c.add_argument("--delay", type=int, required=True, metavar="D", help="delivery deadline")
-    c.set_defaults(handler=_compose)
-    s = models.add_parser("prism-sle", help="PRISM synchronous leader election, with our automata")
-    _common(s, ids_help="ids drawn from 1..K", required=True, links=False)
-    s.set_defaults(handler=_prism)
-    from specs.recovery_analysis import register_analysis
-
-    register_analysis(models)
+    studies = p.add_subparsers(dest="analysis", metavar="MODEL", parser_class=type(p))
+    studies.required = True
+    for name, cls in ANALYSES.configs.items():
+        s = studies.add_parser(name, help=_HELP[name], description=_DESCRIPTION.get(name))
+        add_study(s, cls, Output)
+        s.set_defaults(handler=_analyze)
 
 
-def _common(
-    p: argparse.ArgumentParser, *, ids_help: str, required: bool = False, links: bool = True
-) -> None:
-    p.add_argument("--modules", "-n", type=int, required=True, metavar="N")
-    p.add_argument("--ids", type=int, required=required, metavar="K", help=ids_help)
-    if links:
-        p.add_argument("--links", choices=[o.value for o in Order], default=Order.FIFO.value)
-    p.add_argument("--format", choices=("text", "json"), default="text")
-    p.add_argument(
-        "--max-states",
-        type=int,
-        default=MAX_STATES,
-        metavar="S",
-        help=f"stop (exit 3) beyond S states (default {MAX_STATES:,})",
-    )
-    p.add_argument(
-        "--max-memory",
-        type=float,
-        metavar="MB",
-        help="stop (exit 3) beyond MB of memory (default: 80%% of the machine's)",
-    )
+def _analyze(args: argparse.Namespace) -> int:
+    from specs.analyses import analyse
 
-
-def _limits(args: argparse.Namespace) -> None:
-    """Refuse budgets that allow nothing (they were clamped silently before)."""
-    cap("--max-states", args.max_states, low=1)
-    cap("--max-memory", args.max_memory, low=1)
+    config = cast("AnalysisConfig", study_config(ANALYSES, args.analysis, args))
+    output = config_from(Output, args)
+    save = getattr(args, "save_config", None)
+    check_outputs([("--save-config", save)])
+    result = analyse(config)
+    data, lines = _RENDER[args.analysis](config, result)
+    record = ANALYSES.record(config)
+    save_record(save, record)
+    if output.format == "json":
+        json.dump({**data, "config": record}, sys.stdout, indent=2)
+        print()
+    else:
+        print("\n".join(lines))
+    return 0
 
 
 def _number(x: Fraction | float) -> str:
@@ -116,49 +130,7 @@ def _pair(lo: Fraction | float, hi: Fraction | float) -> str:
     return _number(lo) if lo == hi else f"min {_number(lo)}, max {_number(hi)}"
 
 
-def _emit(args: argparse.Namespace, data: dict[str, Any], lines: list[str]) -> int:
-    if args.format == "json":
-        json.dump(data, sys.stdout, indent=2)
-        print()
-    else:
-        print("\n".join(lines))
-    return 0
-
-
-def _affordable(args: argparse.Namespace, ids: int | None) -> None:
-    _limits(args)
-    require_affordable(args.modules, args.modules if ids is None else ids, args.max_states)
-
-
-def _exact_ids(ids: int | None) -> None:
-    if ids == 1:
-        raise SpecError(_NEVER)
-    if ids is not None and ids > MAX_EXACT_IDS:
-        raise SpecError(
-            f"--ids {ids}: the exact analysis takes up to {MAX_EXACT_IDS} ids (its fractions grow "
-            "too large beyond); the closed forms in docs/findings.md cover any range"
-        )
-
-
-def _election(args: argparse.Namespace) -> int:
-    from specs.election_analysis import analyse_election
-
-    if args.modules < 2 or (args.ids is not None and args.ids < 1):
-        raise SpecError("needs --modules >= 2 and --ids >= 1")
-    _exact_ids(args.ids)
-    if Order(args.links) is Order.UNORDERED and Rounds(args.rounds) is Rounds.NONE:
-        raise SpecError(
-            "without round numbers on unordered links rounds drift apart without bound (the "
-            "known-buggy variant): rolltrack check election --variant no-rounds-non-fifo"
-        )
-    _affordable(args, args.ids)
-    a = analyse_election(
-        args.modules,
-        args.ids,
-        rounds=Rounds(args.rounds),
-        order=Order(args.links),
-        max_states=args.max_states,
-    )
+def _election(config: ElectionAnalysisConfig, a: ElectionAnalysis) -> Lines:
     how = "one scheduler (deliveries commute)" if a.scheduled else "min and max over schedulers"
     lines = [
         f"Itai-Rodeh election, ring of {a.modules}, ids 1..{a.ids}, {a.order.value} links, "
@@ -173,46 +145,35 @@ def _election(args: argparse.Namespace) -> int:
         "P(elected eventually) = 1 under every weakly fair scheduler: "
         + ("yes" if a.fair_probability_one else "NO"),
     ]
-    return _emit(args, a.summary(), lines)
+    return a.summary(), lines
 
 
-def _ringsize(args: argparse.Namespace) -> int:
-    from specs.ringsize import ringsize_error
+def _ringsize(config: RingSizeAnalysisConfig, e: ErrorProbability | ErrorSample) -> Lines:
+    from specs.ringsize_sampling import ErrorSample
 
-    require(args, "--seed", "--sample", "it seeds the random runs of --sample")
-    if args.sample is not None:
-        _limits(args)
-        return _ringsize_sample(args)
-    _affordable(args, args.ids)
-    e = ringsize_error(args.modules, args.ids, order=Order(args.links), max_states=args.max_states)
+    if isinstance(e, ErrorSample):
+        return _ringsize_sample(config, e)
     data = {
         "modules": e.modules,
         "ids": e.ids,
-        "links": args.links,
+        "links": config.links,
         "states": e.states,
         "error": {"min": str(e.low), "max": str(e.high), "decimal": float(e.high)},
     }
     lines = [
-        f"Itai-Rodeh ring size, ring of {e.modules}, ids 1..{e.ids}, {args.links} links",
+        f"Itai-Rodeh ring size, ring of {e.modules}, ids 1..{e.ids}, {config.links} links",
         f"states {e.states:,}",
         f"P(final estimate wrong): {_pair(e.low, e.high)}",
     ]
-    return _emit(args, data, lines)
+    return data, lines
 
 
-def _ringsize_sample(args: argparse.Namespace) -> int:
-    from specs.ringsize_sampling import sample_error
-
-    if Order(args.links) is not Order.FIFO:
-        raise SpecError(
-            "--sample needs fifo links: only there does every scheduler give the same error"
-        )
-    e = sample_error(args.modules, args.ids, runs=args.sample, seed=args.seed)
+def _ringsize_sample(config: RingSizeAnalysisConfig, e: ErrorSample) -> Lines:
     lo, hi = e.interval
     data = {
         "modules": e.modules,
         "ids": e.ids,
-        "links": args.links,
+        "links": config.links,
         "runs": e.runs,
         "seed": e.seed,
         "wrong": e.wrong,
@@ -227,49 +188,30 @@ def _ringsize_sample(args: argparse.Namespace) -> int:
         f"wrong final estimate in {e.wrong:,} runs: P = {e.estimate:.4f}, "
         f"95% interval [{lo:.4f}, {hi:.4f}] (Wilson)",
     ]
-    return _emit(args, data, lines)
+    return data, lines
 
 
-def _compose(args: argparse.Namespace) -> int:
-    from specs.ringsize import composed_error
-
-    _affordable(args, args.ids)
-    if args.quiet < 1 or args.delay < 0:
-        raise SpecError("needs --quiet >= 1 and --delay >= 0")
-    cap("--quiet", args.quiet, high=MAX_TICKS, why="a counter each module keeps")
-    cap("--delay", args.delay, high=MAX_DEADLINE, why="a message in flight carries its age")
-    lo, hi, states = composed_error(
-        args.modules,
-        args.ids,
-        quiet=args.quiet,
-        deadline=args.delay,
-        bounds=Bounds(max_states=args.max_states),
-    )
+def _compose(config: ComposeAnalysisConfig, c: ComposedError) -> Lines:
     data = {
-        "modules": args.modules,
-        "ids": args.ids,
-        "quiet": args.quiet,
-        "delay": args.delay,
-        "states": states,
-        "error": {"min": str(lo), "max": str(hi), "decimal": float(hi)},
+        "modules": config.modules,
+        "ids": config.ids,
+        "quiet": config.quiet,
+        "delay": config.delay,
+        "states": c.states,
+        "error": {"min": str(c.low), "max": str(c.high), "decimal": float(c.high)},
     }
     lines = [
-        f"ring size (ids 1..{args.ids}, decide after {args.quiet} quiet ticks, delivery within "
-        f"{args.delay}) then election, ring of {args.modules}",
-        f"states {states:,}",
-        f"P(not one leader with every other module passive): {_pair(lo, hi)}",
+        f"ring size (ids 1..{config.ids}, decide after {config.quiet} quiet ticks, delivery "
+        f"within {config.delay}) then election, ring of {config.modules}",
+        f"states {c.states:,}",
+        f"P(not one leader with every other module passive): {_pair(c.low, c.high)}",
     ]
-    return _emit(args, data, lines)
+    return data, lines
 
 
-def _prism(args: argparse.Namespace) -> int:
-    from specs.prism_sle import PUBLISHED, analyse_sync, expected_rounds_closed_form
+def _prism(config: PrismSleConfig, a: SyncAnalysis) -> Lines:
+    from specs.prism_sle import PUBLISHED, expected_rounds_closed_form
 
-    if args.modules < 2 or args.ids < 1:
-        raise SpecError("needs --modules >= 2 and --ids >= 1")
-    _exact_ids(args.ids)
-    _affordable(args, args.ids)
-    a = analyse_sync(args.modules, args.ids, max_states=args.max_states)
     published = PUBLISHED.get((a.modules, a.ids))
     by_hand = expected_rounds_closed_form(a.modules, a.ids)
     data = {
@@ -289,4 +231,52 @@ def _prism(args: argparse.Namespace) -> int:
         f"closed form 1/P(some id unique): {by_hand}",
         *(f"P(elected within {n}): {_number(x)}" for n, x in enumerate(a.within, start=1)),
     ]
-    return _emit(args, data, lines)
+    return data, lines
+
+
+def _recovery(config: RecoveryAnalysisConfig, r: RecoveryAnalysis) -> Lines:
+    n, advance, bound = config.modules, r.advance, r.worst.bound
+    data: dict[str, Any] = {
+        "modules": n,
+        "reading": config.reading,
+        "advance": advance.value,
+        "worst_ticks": bound,
+        "formula": r.formula,
+        "worst_seconds": None if bound is None else bound * config.tick,
+    }
+    lines = [
+        f"recovery of {n} modules, {config.reading} reading, {advance.value}, {config.steps} "
+        f"steps, D = {config.delay}",
+        f"worst case: {bound} ticks ({data['worst_seconds']:.2f} s at "
+        f"{config.tick:.4g} s a tick); closed form {r.formula}",
+    ]
+    timed, loss = r.timed, config.loss
+    if timed is not None:
+        data |= {
+            "loss": str(loss),
+            "completes": str(timed.completes),
+            "expected_ticks_max": None if timed.worst is None else float(timed.worst),
+            "expected_ticks_min": None if timed.best is None else float(timed.best),
+        }
+        if timed.worst is None:
+            lines.append(
+                f"loss {loss}: recovery ends with probability {float(timed.completes):.6g} "
+                "(no retransmission: every message must arrive)"
+            )
+        else:
+            assert timed.best is not None
+            lines.append(
+                f"loss {loss}: expected {float(timed.best):.2f} to {float(timed.worst):.2f} "
+                f"ticks (fastest and slowest scheduler), {timed.states:,} states"
+            )
+    return data, lines
+
+
+_RENDER: dict[str, Callable[[Any, Any], Lines]] = {
+    "election": _election,
+    "ringsize": _ringsize,
+    "compose": _compose,
+    "prism-sle": _prism,
+    "recovery": _recovery,
+}
+"""Each study's result as JSON data and as its table."""

@@ -9,25 +9,67 @@
 or ``json``; without ``--out`` a single-file format goes to stdout. ``--storm`` asks Storm
 (the optional ``stormpy``) every question the study states and prints its answer beside
 ours; exit 1 if any differs. The studies are `specs.export`'s.
+
+Each study's flags are generated from its configuration (`specs.export_config`), the output
+flags from `Output`; ``--config FILE`` reads the study's configuration from a file (flags
+typed beside it win) and ``--save-config FILE`` writes it (``study`` and the fields).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from fractions import Fraction
+from dataclasses import dataclass
 from pathlib import Path
 
 from protocol.checker.export import ExportError, to_dot, to_drn, to_json, to_prism
 from protocol.checker.storm import StormError
-from protocol.commands.guard import cap, check_outputs
-from specs.registry import MAX_STATES, SpecError, require_affordable
+from protocol.commands.guard import check_outputs
+from protocol.commands.options import config_from
+from protocol.config import Config, ConfigError, option
+from specs.commands.studies import add_study, save_record, study_config
+from specs.export_config import EXPORTS, ExportConfig
 
-__all__ = ["INPUT_ERRORS", "register"]
+__all__ = ["INPUT_ERRORS", "Output", "register"]
 
-INPUT_ERRORS: tuple[type[Exception], ...] = (ExportError, StormError)
+INPUT_ERRORS: tuple[type[Exception], ...] = (ExportError, StormError, ConfigError)
 
 FORMATS = ("drn", "prism", "dot", "json")
+
+_HELP = {
+    "election": "Itai-Rodeh election: rounds, P(within L rounds)",
+    "ringsize": "Itai-Rodeh ring size: P(final estimate wrong)",
+    "loop": "NOTALOOP on a chain of 3: a false loop, how soon",
+    "recovery": "recovery under random loss: expected ticks",
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Output(Config):
+    """Where and how ``export`` writes the model (not part of the study's configuration)."""
+
+    format: str = option(
+        "drn",
+        "drn (Storm, exact), prism (.tra .sta .lab .trew beside --out), dot or json",
+        choices=FORMATS,
+    )
+    out: Path | None = option(  # noqa: RUF009 (a Path is immutable)
+        None, "file (prism: the base name of its files)", metavar="PATH"
+    )
+    storm: bool = option(False, "check every number with Storm")
+
+    def validate(self) -> None:
+        if self.format == "prism" and self.out is None:
+            raise ConfigError("format prism writes several files: give `out` BASE")
+
+    def files(self) -> list[Path]:
+        """The files the format writes (none: stdout), checked before the model is built."""
+        out = self.out
+        if out is None:
+            return []
+        if self.format == "prism":
+            return [out.with_name(out.name + s) for s in (".tra", ".sta", ".lab")]
+        return [out]
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -39,113 +81,46 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     studies = p.add_subparsers(dest="study", metavar="STUDY", parser_class=type(p))
     studies.required = True
-    e = studies.add_parser("election", help="Itai-Rodeh election: rounds, P(within L rounds)")
-    e.add_argument("--modules", "-n", type=int, required=True, metavar="N")
-    e.add_argument("--ids", type=int, required=True, metavar="K", help="ids drawn from 1..K")
-    e.add_argument("--links", choices=("fifo", "unordered"), default="fifo")
-    e.add_argument("--within", type=int, default=3, metavar="L", help="P(elected within 1..L)")
-    r = studies.add_parser("ringsize", help="Itai-Rodeh ring size: P(final estimate wrong)")
-    r.add_argument("--modules", "-n", type=int, required=True, metavar="N")
-    r.add_argument("--ids", type=int, required=True, metavar="K", help="ids drawn from 1..K")
-    r.add_argument("--links", choices=("fifo", "unordered"), default="fifo")
-    lp = studies.add_parser("loop", help="NOTALOOP on a chain of 3: a false loop, how soon")
-    lp.add_argument("--reading", choices=("paper", "fixed"), default="paper")
-    lp.add_argument("--numbers", type=int, default=2, metavar="R", help="random numbers 1..R")
-    lp.add_argument("--extra", type=int, default=0, metavar="E", help="ticks added to T")
-    rc = studies.add_parser("recovery", help="recovery under random loss: expected ticks")
-    rc.add_argument("--modules", "-n", type=int, default=3, metavar="N")
-    rc.add_argument("--steps", type=int, default=2, metavar="K")
-    rc.add_argument("--delay", type=int, default=1, metavar="D")
-    rc.add_argument("--loss", default="1/10", metavar="P", help="loss probability, e.g. 1/10")
-    for child in (e, r, lp, rc):
-        child.add_argument("--format", choices=FORMATS, default="drn")
-        child.add_argument(
-            "--out", type=Path, metavar="PATH", help="file (prism: the base name of its files)"
-        )
-        child.add_argument("--storm", action="store_true", help="check every number with Storm")
-        child.add_argument(
-            "--max-states",
-            type=int,
-            default=MAX_STATES,
-            metavar="S",
-            help=f"stop (exit 3) beyond S states (default {MAX_STATES:,})",
-        )
-        child.set_defaults(handler=_export)
-
-
-def _loss(text: str) -> Fraction:
-    try:
-        loss = Fraction(text)
-    except (ValueError, ZeroDivisionError):
-        raise SpecError(
-            f"--loss takes a probability such as 1/10 or 0.1, got {text[:40]!r}"
-        ) from None
-    if not 0 <= loss < 1:
-        raise SpecError(f"--loss must be at least 0 and below 1, got {text[:40]}")
-    return loss
-
-
-def _study_arguments(args: argparse.Namespace) -> dict[str, object]:
-    """The study's keyword arguments from the flags, each capped before any work."""
-    cap("--max-states", args.max_states, low=1)
-    if args.study in ("election", "ringsize"):
-        cap("--modules", args.modules, low=2, high=6, why="the exact chains grow as ids^N")
-        cap("--ids", args.ids, low=2, high=6, why="one id never elects; the fractions grow")
-        require_affordable(args.modules, args.ids, args.max_states)
-        kw: dict[str, object] = {"n": args.modules, "ids": args.ids, "links": args.links}
-        if args.study == "election":
-            cap("--within", args.within, low=1, high=20, why="one reward-bounded query a round")
-            kw["within"] = args.within
-        return kw
-    if args.study == "loop":
-        cap("--numbers", args.numbers, low=2, high=6, why="the chain of 3 grows with R")
-        cap("--extra", args.extra, low=0, high=20, why="the model grows with T")
-        return {"numbers": args.numbers, "extra": args.extra, "reading": args.reading}
-    cap("--modules", args.modules, low=2, high=4, why="the lossy model grows fast with N")
-    cap("--steps", args.steps, low=1, high=4, why="the lossy model grows with the steps")
-    cap("--delay", args.delay, low=0, high=2, why="every message in flight carries its age")
-    return {"n": args.modules, "steps": args.steps, "delay": args.delay, "loss": _loss(args.loss)}
-
-
-def _outputs(args: argparse.Namespace) -> list[Path]:
-    """The files a format writes (none: stdout), checked before the model is built."""
-    out: Path | None = args.out
-    if args.format == "prism":
-        if out is None:
-            raise SpecError("--format prism writes several files: give --out BASE")
-        return [out.with_name(out.name + s) for s in (".tra", ".sta", ".lab")]
-    return [] if out is None else [out]
+    for name, cls in EXPORTS.configs.items():
+        s = studies.add_parser(name, help=_HELP[name])
+        add_study(s, cls, Output)
+        s.set_defaults(handler=_export)
 
 
 def _export(args: argparse.Namespace) -> int:
-    from specs.export import STUDIES, compare
+    from specs.export import compare, study_of
 
-    kwargs = _study_arguments(args)
-    check_outputs(("--out", path) for path in _outputs(args))
-    study = STUDIES[args.study](**kwargs, max_states=args.max_states)
-    model = study.model
-    if args.format == "prism":
+    config = study_config(EXPORTS, args.study, args)
+    assert isinstance(config, ExportConfig)
+    output = config_from(Output, args)
+    save = getattr(args, "save_config", None)
+    check_outputs([*(("--out", path) for path in output.files()), ("--save-config", save)])
+    study = study_of(config)
+    model, out = study.model, output.out
+    if output.format == "prism":
+        assert out is not None  # Output.validate
         files = to_prism(model)
         for suffix, text in files.items():
-            args.out.with_name(args.out.name + suffix).write_text(text)
-        written = ", ".join(args.out.name + s for s in files)
+            out.with_name(out.name + suffix).write_text(text)
+        written = ", ".join(out.name + s for s in files)
     else:
         writer = {"drn": lambda m: to_drn(m, study.title), "dot": to_dot, "json": to_json}
-        text = writer[args.format](model)
-        if args.out is None:
+        text = writer[output.format](model)
+        if out is None:
             sys.stdout.write(text)
             written = "stdout"
         else:
-            args.out.write_text(text)
-            written = str(args.out)
+            out.write_text(text)
+            written = str(out)
+    save_record(save, EXPORTS.record(config))
     kind = "Markov chain" if model.is_dtmc else "MDP"
-    say = sys.stderr if args.out is None and args.format != "prism" else sys.stdout
+    say = sys.stderr if out is None and output.format != "prism" else sys.stdout
     print(
         f"{study.title}: {kind}, {model.states:,} states, {model.choices:,} choices, "
         f"{model.transitions:,} transitions -> {written}",
         file=say,
     )
-    if not args.storm:
+    if not output.storm:
         return 0
     differ = 0
     for query, theirs, agrees in compare(study):

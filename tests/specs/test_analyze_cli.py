@@ -75,21 +75,24 @@ def test_compose_reports_the_composed_error(capsys: pytest.CaptureFixture[str]) 
 @pytest.mark.parametrize(
     ("argv", "says"),
     [
-        (["election", "--modules", "1"], "--modules >= 2"),
+        (["election", "--modules", "1"], "--modules must be at least 2, got 1"),
         (["ringsize", "--modules", "4", "--ids", "0"], "--ids must be at least 1"),
         (["ringsize", "--modules", "4", "--ids", "x"], "invalid int value"),
         (["election", "--modules", "40", "--ids", "16"], "16^40 first draws"),
         (["election", "--modules", "1000000000"], "more than --max-states"),
-        (["compose", "-n", "3", "--ids", "2", "--quiet", "0", "--delay", "0"], "--quiet >= 1"),
-        (["ringsize", "-n", "4", "--ids", "2", "--sample", "0"], "at least 1 run"),
+        (
+            ["compose", "-n", "3", "--ids", "2", "--quiet", "0", "--delay", "0"],
+            "--quiet must be at least 1",
+        ),
+        (["ringsize", "-n", "4", "--ids", "2", "--sample", "0"], "--sample must be at least 1"),
         (["ringsize", "-n", "6", "--ids", "10000000", "--sample", "3"], "up to 64 modules"),
         (["election", "-n", "3", "--ids", "1"], "no leader is ever elected"),
         (["prism-sle", "-n", "3", "--ids", "1"], "no leader is ever elected"),
-        (["prism-sle", "-n", "1", "--ids", "2"], "--modules >= 2"),
+        (["prism-sle", "-n", "1", "--ids", "2"], "--modules must be at least 2"),
         (["election", "-n", "2", "--ids", "300"], "up to 16 ids"),
         (["election", "-n", "3", "--links", "unordered", "--rounds", "none"], "drift apart"),
         (["ringsize", "-n", "4", "--ids", "2", "--sample", "5", "--links", "unordered"], "fifo"),
-        (["ringsize", "-n", "1", "--ids", "2", "--sample", "5"], "at least 2 modules"),
+        (["ringsize", "-n", "1", "--ids", "2", "--sample", "5"], "--modules must be at least 2"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_code_two(

@@ -52,10 +52,13 @@ def test_analyze_recovery_gives_the_worst_case_and_the_expected_time(capsys) -> 
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["analyze", "recovery", "-n", "1"], "--modules must be 2..16"),
-        (["analyze", "recovery", "-n", "4", "--loss", "x"], "--loss takes a probability"),
-        (["analyze", "recovery", "-n", "4", "--loss", "1"], "loss probability must be in"),
-        (["analyze", "recovery", "-n", "4", "--steps", "0"], "--steps must be 1..60"),
+        (["analyze", "recovery", "-n", "1"], "--modules must be at least 2, got 1"),
+        (["analyze", "recovery", "-n", "4", "--loss", "x"], "--loss needs a fraction"),
+        (
+            ["analyze", "recovery", "-n", "4", "--loss", "1"],
+            "--loss must be at least 0 and below 1",
+        ),
+        (["analyze", "recovery", "-n", "4", "--steps", "0"], "--steps must be at least 1, got 0"),
         (["check", "recovery", "-n", "3", "--faults", "fire"], "unknown faults"),
         (["check", "recovery", "-n", "3", "--leaders", "9"], "leaders [9] must be modules"),
         (["check", "modes", "-n", "3", "--commands", "JUMP"], "--commands takes TURN"),
