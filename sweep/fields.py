@@ -27,7 +27,7 @@ from typing import Any, Literal
 
 from sweep.errors import SweepError
 
-__all__ = ["ALL", "MAX_VALUES", "REQUIRED", "Field"]
+__all__ = ["ALL", "MAX_VALUES", "REQUIRED", "Field", "Kind"]
 
 Kind = Literal["int", "float", "bool", "choice", "index"]
 

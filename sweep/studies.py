@@ -1,8 +1,11 @@
 """The studies a sweep can run, by registered name: their fields, figures and one cell's run.
 
 Each `Study` runs one cell of its grid on a worker (``run(config) -> (figures, states)``)
-and says which plot `sweep.report` draws. The typed configurations of issue 16 do not exist
-yet, so each study's fields are the parameters of the function it wraps, with the CLI's ranges:
+and says which plot `sweep.report` draws. A study over something with a typed configuration
+(issue 16) reads its fields from that configuration and builds every cell into it
+(`sweep.configured.Configured`: the configuration's ranges and cross-field refusals are the
+sweep file's); the loop studies wrap `specs.loop_sweeps`' functions, which have none, so
+their fields are those functions' parameters, with the CLI's ranges:
 
 - ``timeout-table`` (a check): `specs.loop_sweeps.smallest_timeout` for one (n, D[, G]);
 - ``loop-verdicts`` (a check): what ``isInLoop`` settles to on one FRONT/BACK configuration
@@ -10,11 +13,15 @@ yet, so each study's fields are the parameters of the function it wraps, with th
   all modules as a string of T and F, `bits`);
 - ``ac-pass`` (a check): AC on one six-port configuration, a link removed
   (`specs.loop_sweeps.ac_sweep`, one configuration per cell);
-- ``ringsize-sampling`` (an analysis): `specs.ringsize_sampling.sample_error`, seeded;
-- ``recover`` (a sim scenario): `sim.scenarios.recover.run`, as `sim.scenarios.sweep` grids it;
+- ``ringsize-sampling`` (an analysis): ``rolltrack analyze ringsize --sample RUNS --seed K``,
+  a `specs.analysis_config.RingSizeAnalysisConfig` run by `specs.analyses.ringsize`
+  (its ``sample`` is the sweep's ``runs``);
+- ``recover`` (a sim scenario): `sim.scenarios.recover.run` of a
+  `sim.scenarios.configs.RecoverConfig`, as `sim.scenarios.sweep` grids it;
 - ``calibrate``: spins a core for ``seconds`` (the scheduler's overhead; failure injection).
 
-Heavy modules are imported inside the runs, on the worker.
+Heavy modules are imported inside the runs, on the worker (the configurations load without
+them).
 """
 
 from __future__ import annotations
@@ -26,6 +33,9 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
+from sim.scenarios.configs import RecoverConfig
+from specs.analysis_config import RingSizeAnalysisConfig
+from sweep.configured import Configured
 from sweep.errors import SweepError
 from sweep.fields import Field
 
@@ -163,10 +173,16 @@ def _ac(c: Mapping[str, Any]) -> Figures:
     return figures, result.states
 
 
-def _ringsize(c: Mapping[str, Any]) -> Figures:
-    from specs.ringsize_sampling import sample_error
+_RINGSIZE = Configured(RingSizeAnalysisConfig, renamed={"runs": "sample"})
+_RECOVER = Configured(RecoverConfig)
 
-    e = sample_error(c["modules"], c["ids"], runs=c["runs"], seed=c["seed"])
+
+def _ringsize(c: Mapping[str, Any]) -> Figures:
+    from specs.analyses import ringsize
+    from specs.ringsize_sampling import ErrorSample
+
+    e = ringsize(_RINGSIZE.build(c))
+    assert isinstance(e, ErrorSample)  # sample is given: the sampled estimate
     low, high = e.interval
     figures = {
         "wrong": e.wrong,
@@ -179,18 +195,9 @@ def _ringsize(c: Mapping[str, Any]) -> Figures:
 
 
 def _recover(c: Mapping[str, Any]) -> Figures:
-    from sim.scenarios.recover import RecoverConfig, run
+    from sim.scenarios.recover import run
 
-    config = RecoverConfig(
-        modules=c["modules"],
-        table=c["table"],
-        side=c["side"],
-        leader=c["leader"],
-        seed=c["seed"],
-        torque=c["torque"],
-        one_table=c["one_table"],
-    )
-    result = run(config).to_json()
+    result = run(_RECOVER.build(c)).to_json()
     figures = {
         "success": bool(result["success"]),
         "elected": bool(result["elected"]),
@@ -199,15 +206,6 @@ def _recover(c: Mapping[str, Any]) -> Figures:
         "plan": result.get("table"),
     }
     return figures, None
-
-
-def _recover_valid(c: Mapping[str, Any]) -> str | None:
-    n = c["modules"]
-    if n % 2:
-        return f"modules must be even (a loop of SuperBot modules), got {n}"
-    if c["table"] in ("printed", "repaired") and n != 6:
-        return f"table {c['table']} is Table 3, for 6 modules; got modules {n}"
-    return None
 
 
 def _calibrate(c: Mapping[str, Any]) -> Figures:
@@ -341,62 +339,39 @@ STUDIES: dict[str, Study] = {
             "analysis",
             "P(the final ring-size estimate is wrong), from seeded random runs",
             (
-                Field("modules", "int", "ring size N", low=3, high=64),
-                Field("ids", "int", "id range R", low=2, high=4096),
-                Field(
-                    "runs",
-                    "int",
-                    "runs per cell",
-                    low=1,
-                    high=1_000_000,
-                    why="10 modules run about 60 a second",
-                ),
+                _RINGSIZE.field("modules"),
+                _RINGSIZE.field("ids"),
+                _RINGSIZE.field("runs", help="seeded random runs per cell", required=True),
             ),
             ("wrong", "estimate", "low", "high", "mean_steps"),
             _ringsize,
             "rates",
             seeded=True,
-            imports=("specs.ringsize_sampling",),
+            validate=_RINGSIZE.refusal,
+            imports=("specs.analyses", "specs.ringsize_sampling"),
         ),
         Study(
             "recover",
             "sim scenario",
             "a loop lying flat stood up by the module program in pybullet",
             (
-                Field("modules", "int", "loop size (even)", low=6, high=16),
-                Field(
-                    "table",
-                    "choice",
-                    "recovery plan",
-                    choices=("printed", "repaired", "planned"),
-                    words={"default": None},
-                    default=None,
-                ),
-                Field("side", "choice", "the faces it lies on", choices=("left", "right")),
-                Field(
+                _RECOVER.field("modules"),
+                _RECOVER.field("table", words={"default": None}),
+                _RECOVER.field("side"),
+                _RECOVER.field(
                     "leader",
-                    "index",
-                    "the oracle's leader, or elected",
+                    help="the oracle's leader, or elected",
                     words={"elected": None},
-                    default=None,
                     count=lambda c: int(c["modules"]),
                 ),
-                Field(
-                    "torque",
-                    "float",
-                    "joint torque, N m",
-                    low=0.1,
-                    high=100,
-                    words={"default": None},
-                    default=None,
-                ),
-                Field("one_table", "bool", "the LEFT table from both sides", default=False),
+                _RECOVER.field("torque", words={"default": None}),
+                _RECOVER.field("one_table"),
             ),
             ("success", "elected", "time_to_stand", "time_to_roll", "plan"),
             _recover,
             "rates",
             seeded=True,
-            validate=_recover_valid,
+            validate=_RECOVER.refusal,
             imports=("sim.scenarios.recover",),
         ),
         Study(

@@ -203,6 +203,9 @@ def _sweep(data: dict[str, Any], text: str, name: str) -> Sweep:
     if count * len(seeds) > MAX_CELLS:
         raise SweepError(f"the grid has more than {MAX_CELLS:,} cells: split it")
     cells = sweep.cells()
+    if not cells:
+        indexed = ", ".join(f.name for f in study.fields if f.count is not None)
+        raise SweepError(f"the grid has no cells: {indexed} has no value for the others given")
     if len(cells) > MAX_CELLS:
         raise SweepError(f"the grid has {len(cells):,} cells, more than {MAX_CELLS:,}: split it")
     if study.validate is not None:

@@ -58,6 +58,22 @@ MALFORMED = [
         'study = "ac-pass"\n[grid]\nmodules = 2\nperiod = 1\ndelay = 1\noriented = 1\n',
         "oriented must be true or false",
     ),
+    (
+        'study = "recover"\n[grid]\nmodules = 8\ntable = "printed"\n',
+        "table printed: Table 3 is for 6 modules, got modules 8",
+    ),
+    ('study = "recover"\n[grid]\nmodules = 18\n', "modules must be at most 16"),
+    ('study = "recover"\n[grid]\ntorque = [6, -1]\n', "torque must be positive"),
+    ('study = "recover"\n[grid]\nmodules = -2\nleader = "all"\n', "the grid has no cells"),
+    (
+        'study = "ringsize-sampling"\n[grid]\nmodules = 6\nids = 2\nruns = 2000000\n',
+        "runs takes at most 1,000,000 runs",
+    ),
+    ('study = "ringsize-sampling"\n[grid]\nmodules = 6\nids = 2\n', "no value for runs"),
+    (
+        'study = "ringsize-sampling"\n[grid]\nmodules = [6, 65]\nids = 2\nruns = 1\n',
+        "up to 64 modules",
+    ),
     ("study = [\n", "not valid TOML"),
 ]
 """Sweep files and what their one-line refusal says."""
@@ -112,7 +128,7 @@ def test_a_missing_file_and_bad_flags_are_one_line_exit_2(
 def test_an_output_folder_of_another_study_is_refused(tmp_path: Path) -> None:
     from sweep.store import Store
 
-    Store.open(tmp_path / "out", parse(GOOD))
+    Store.open(tmp_path / "out", parse(GOOD)).close()
     other = parse('study = "calibrate"\n[grid]\nseconds = 0\nindex = 1\n')
     with pytest.raises(SweepError, match="holds a sweep of study timeout-table"):
         Store.open(tmp_path / "out", other)
@@ -138,3 +154,24 @@ def test_grid_words_ranges_and_seeds_expand() -> None:
         for leader in (None, 2)
         for seed in (0, 1)
     ]
+
+
+def test_configured_studies_take_their_ranges_and_refusals_from_the_typed_configurations() -> None:
+    from protocol.config import options_of
+    from sim.scenarios.configs import RecoverConfig
+    from specs.analysis_config import RingSizeAnalysisConfig
+    from sweep.studies import get
+
+    for study, config, renamed in (
+        ("recover", RecoverConfig, {}),
+        ("ringsize-sampling", RingSizeAnalysisConfig, {"runs": "sample"}),
+    ):
+        declared = options_of(config)
+        for f in get(study).fields:
+            meta = declared[renamed.get(f.name, f.name)][3]
+            assert (f.low, f.high, f.choices) == (meta.low, meta.high, meta.choices), f.name
+    # a cell the configuration refuses across fields is refused by the sweep file, on that cell
+    text = 'study = "recover"\n[grid]\nmodules = [6, 8]\ntable = "repaired"\n'
+    with pytest.raises(SweepError, match="table repaired: Table 3 is for 6 modules, got modules 8"):
+        parse(text)
+    assert [c.config["modules"] for c in parse(text.replace("[6, 8]", "6")).cells()] == [6]
