@@ -157,6 +157,7 @@ def run_sweep(
         store.discard()  # no scheduler answered: nothing ran, nothing is left behind
         raise
     finally:
+        store.close()
         summary.wall = time.perf_counter() - start
         if summary.finished or summary.interrupted or not todo:
             progress.update(final=True)

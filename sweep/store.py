@@ -5,6 +5,8 @@ interrupted run leaves a complete file of the cells it finished (a Parquet file 
 until its footer is written on close), a re-run appends to the same file, and nothing beyond
 the standard library is needed (pyarrow alone is over 100 MB installed). The sweep's study and
 its text are kept beside it (``OUT/sweep.json``, ``OUT/sweep.toml``) for ``sweep report``.
+One run at a time writes a folder: `Store.open` takes its lock (`sweep.lock`), `Store.close`
+lets it go.
 
 Columns: ``key`` (the cell's configuration as canonical JSON), ``status`` (``ok``; ``stopped``
 by a per-cell limit; ``error``: the run raised; ``killed``: it killed its worker every time it
@@ -31,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from sweep.errors import SweepError
+from sweep.lock import FolderLock
 from sweep.studies import Study, get
 from sweep.sweepfile import Cell, Sweep
 
@@ -97,6 +100,8 @@ class Store:
     """The latest row of every cell in the file, by key."""
     created: bool = False
     """Whether `open` created the folder (`discard` removes it again)."""
+    lock: FolderLock | None = None
+    """This run's lock on the folder: no other run appends while it is held (`close`)."""
 
     @property
     def path(self) -> Path:
@@ -118,19 +123,36 @@ class Store:
         created = not folder.exists()
         try:
             folder.mkdir(parents=True, exist_ok=True)
-            meta.write_text(json.dumps({"study": sweep.study.name, "sweep": sweep.name}) + "\n")
-            (folder / TEXT).write_text(sweep.text)
         except OSError as err:
             raise SweepError(
                 f"--out {folder}: cannot write there ({err.strerror or err})"
             ) from None
-        store = cls(folder, sweep.study, {}, created)
-        store._prepare()
+        lock = FolderLock.take(folder)
+        store = cls(folder, sweep.study, {}, created, lock)
+        try:
+            meta.write_text(json.dumps({"study": sweep.study.name, "sweep": sweep.name}) + "\n")
+            (folder / TEXT).write_text(sweep.text)
+            store._prepare()
+        except OSError as err:
+            store.close()
+            raise SweepError(
+                f"--out {folder}: cannot write there ({err.strerror or err})"
+            ) from None
+        except BaseException:
+            store.close()
+            raise
         return store
+
+    def close(self) -> None:
+        """Let another run write here (`sweep.lock.FolderLock.release`; again: nothing)."""
+        if self.lock is not None:
+            self.lock.release()
+            self.lock = None
 
     def discard(self) -> None:
         """Remove the folder `open` created, when no cell was written (a run that could not
-        start leaves nothing behind)."""
+        start leaves nothing behind); the store is closed."""
+        self.close()
         if self.created and not self.rows:
             for name in (RESULTS, META, TEXT):
                 (self.folder / name).unlink(missing_ok=True)
