@@ -3,7 +3,8 @@ reference model of a quarter of a million states, against a hand-written minimal
 same model in the same run; and the symmetry reduction factor on rings of 4 to 8 modules.
 
 The two state stores (issue 15, `protocol.checker.store`) are measured side by side in the
-same run: states/s (wall clock and CPU time, best of two, interleaved), bytes per state as
+same run: states/s (wall clock and CPU time, the medians of `PAIRS` interleaved rounds, and
+the ratio flat/object within each round: its median, min and max), bytes per state as
 the store accounts them (``sys.getsizeof`` of its structures), as tracemalloc sees the
 exploration's peak (everything allocated during it, the system's memo tables included), and
 as resident memory grows in a fresh process running one exploration.
@@ -21,6 +22,7 @@ import time
 import tracemalloc
 from collections import deque
 from collections.abc import Iterator
+from statistics import median
 
 from protocol.automaton import Automaton, Event, Outcomes, Receive, Send, Tick, stay
 from protocol.checker import Property, always, bfs, check, explore
@@ -69,7 +71,7 @@ def _hand_successors(
 
 def hand_bfs(n: int) -> int:
     """The same model by hand: a set of tuples and a queue, nothing else."""
-    start = (((0, 0),) * n, (None,) * n)
+    start: tuple[tuple[tuple[int, int], ...], tuple[int | None, ...]] = (((0, 0),) * n, (None,) * n)
     seen = {start}
     queue = deque([start])
     while queue:
@@ -134,38 +136,49 @@ def _resident(store: str) -> float:
     return float(out.stdout.split()[-1])
 
 
+PAIRS = 3
+"""Interleaved rounds of the store comparison: each round times both stores, one after the
+other, so a ratio is taken within a round (the machine's speed drifts between rounds)."""
+
+
+def _spread(values: list[float]) -> str:
+    """Median, then min and max, of some ratios."""
+    return f"{median(values):.2f}x ({min(values):.2f}-{max(values):.2f} over {len(values)} rounds)"
+
+
 def _reference() -> None:
-    rates = dict.fromkeys(STORES, (0.0, 0.0))
+    runs: dict[str, list[tuple[float, float]]] = {store: [] for store in STORES}  # wall, CPU
     stored: dict[str, float] = {}
-    base = 0.0
-    for _ in range(2):  # best of two, interleaved, against the machine's noise
+    hands: list[float] = []
+    for _ in range(PAIRS):
         start = time.perf_counter()
         hand = hand_bfs(N)
-        base = max(base, hand / (time.perf_counter() - start))
+        hands.append(hand / (time.perf_counter() - start))
         for store in STORES:
             states, transitions, wall, cpu, size = _timed(store)
             assert states == hand == 12**N, (states, hand)
-            best_wall, best_cpu = rates[store]
-            rates[store] = (max(best_wall, states / wall), max(best_cpu, states / cpu))
+            runs[store].append((states / wall, states / cpu))
             stored[store] = size / states
     system = _system()
     result = check(system, [_property()])
     assert result.states == 12**N
     print(f"reference model: {states:,} states, {transitions:,} transitions")
-    traced = {store: _traced(store) for store in rates}
-    resident = {store: _resident(store) for store in rates}
+    traced = {store: _traced(store) for store in runs}
+    resident = {store: _resident(store) for store in runs}
+    rates = {store: (median(w for w, _ in r), median(c for _, c in r)) for store, r in runs.items()}
     for store, (wall, cpu) in rates.items():
         print(
-            f"store {store:6}: {wall:,.0f} unique states/s ({cpu:,.0f} per CPU second), "
-            f"{stored[store]:.0f} bytes per stored state; tracemalloc peak "
-            f"{traced[store]:.0f} B/state, RSS growth {resident[store]:.0f} B/state"
+            f"store {store:6}: {wall:,.0f} unique states/s ({cpu:,.0f} per CPU second; "
+            f"medians of {PAIRS}), {stored[store]:.0f} bytes per stored state; tracemalloc "
+            f"peak {traced[store]:.0f} B/state, RSS growth {resident[store]:.0f} B/state"
         )
-    (old, old_cpu), (new, new_cpu) = rates["object"], rates["flat"]
+    pairs = list(zip(runs["flat"], runs["object"], strict=True))
     print(
-        f"ratio flat/object: states/s {new / old:.2f}x ({new_cpu / old_cpu:.2f}x CPU), "
-        f"bytes per state {stored['flat'] / stored['object']:.2f}x "
-        f"(aims: states/s not lower, <= 60 B/state)"
+        f"ratio flat/object: states per CPU second {_spread([f[1] / o[1] for f, o in pairs])}, "
+        f"wall {_spread([f[0] / o[0] for f, o in pairs])}; bytes per state "
+        f"{stored['flat'] / stored['object']:.2f}x (aims: states/s not lower, <= 60 B/state)"
     )
+    base = median(hands)
     ours = rates[bfs.STORE][0]
     print(f"checker (default store, {bfs.STORE}): {ours:,.0f} unique states/s")
     print(f"hand BFS: {base:,.0f} unique states/s (a set of tuples and a deque)")

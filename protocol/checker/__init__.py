@@ -74,6 +74,7 @@ def check(
     edges: bool | None = None,
     progress: Callable[[int, int], None] | None = None,
     reduction: str | PartialOrder | None = None,
+    store: str | None = None,
 ) -> Result:
     """Explore ``model`` and decide every property; see `Result` for what comes back.
 
@@ -87,6 +88,10 @@ def check(
     ``reduction="por"`` explores through ample sets (`protocol.checker.por`): safety only
     (a `ReductionError` for a liveness property), every verdict kept, traces real but
     possibly longer than the shortest; a `PartialOrder` may be passed instead.
+
+    ``store`` names where visited states are kept (`protocol.checker.store.STORES`; default
+    `protocol.checker.bfs.STORE`): both give the same states, verdicts and traces, the flat
+    one in about a third of the memory.
     """
     por: PartialOrder | None
     if reduction is None or reduction == "none":
@@ -117,6 +122,7 @@ def check(
             edges=edges,
             progress=progress,
             reduction=por,
+            store=store,
         )
     except Interrupted as stop:
         partial = stop.partial

@@ -31,12 +31,12 @@ __all__ = ["Bounds", "Discovery", "Exploration", "Result", "explore"]
 SYMMETRY_CHECKS = 2000
 """Visited states on which every property is compared across the whole orbit (then 1 in 97)."""
 
-STORE = "object"
-"""The state store `explore` uses unless told (`protocol.checker.store`: ``object``, ``flat``)."""
+STORE = "flat"
+"""The state store `explore` uses unless told (`protocol.checker.store`: ``flat``, ``object``)."""
 
 CHUNK = 2048
-"""States expanded together on the safety fast path with the flat store (aligned runs of the
-BFS queue, never across a level): their next keys are looked up in one batch."""
+"""States expanded together with the flat store (aligned runs of the BFS queue, never across
+a level): their next keys are looked up in one batch."""
 
 
 @dataclass(frozen=True)
@@ -169,8 +169,9 @@ def explore(
     ``store`` names where visited states are kept (default `STORE`): ``"object"`` (a dict of
     keys) or ``"flat"`` (`protocol.checker.store.FlatStore`: one byte array and an integer
     hash index). Both number states alike, so everything found is the same; with ``"flat"``
-    the fast path expands runs of `CHUNK` states at once and looks their next keys up in one
-    batch, and a ``max_states`` bound still stops before the same state.
+    the search (but through a ``reduction``) expands runs of `CHUNK` states at once and looks
+    their next keys up in one batch, and a ``max_states`` bound still stops before the same
+    state.
 
     A bound (``bounds``, or a budget of the `protocol.guard.Guard` in force) stops the search
     with an incomplete exploration; Ctrl-C raises `protocol.guard.Interrupted` carrying it.

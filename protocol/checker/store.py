@@ -62,6 +62,8 @@ _PRIME = 8_589_934_583
 """The largest prime below 2^33: the residue `row_hash` takes of a key read as a number."""
 _MIX = 0x9E3779B97F4A7C15
 """2^64 over the golden ratio (Fibonacci hashing): spreads the residue into the top bits."""
+_HASH_BLOCK = 1 << 19
+"""Bytes of 64-bit limbs `_row_hashes` widens at once."""
 _MAX_ROW = 1 << 15
 """Widest key (bytes) hashed by rows: 2^14 limbs of 16 bits times weights below 2^33 sum
 below 2^64, so numpy's uint64 arithmetic is exact. Wider keys take Python's ``hash``."""
@@ -84,11 +86,17 @@ def _row_weights(width: int) -> npt.NDArray[np.uint64]:
 def _row_hashes(
     rows: npt.NDArray[np.uint8], weights: npt.NDArray[np.uint64]
 ) -> npt.NDArray[np.int64]:
-    """`row_hash` of every row of bytes (``rows``: n by width, C-contiguous)."""
+    """`row_hash` of every row of bytes (``rows``: n by width, C-contiguous), a block of
+    rows at a time (the product widens every 16-bit limb to 64 bits: 512 kB at most)."""
     if rows.shape[1] % 2:  # a zero byte on the high end leaves the number unchanged
         rows = np.hstack([rows, np.zeros((rows.shape[0], 1), dtype=np.uint8)])
-    residue = (rows.view("<u2") @ weights) % np.uint64(_PRIME)
-    return np.asarray((residue * np.uint64(_MIX)) >> np.uint64(32), dtype=np.int64)
+    limbs = rows.view("<u2")
+    block = max(1, _HASH_BLOCK // (8 * limbs.shape[1]))
+    out = np.empty(limbs.shape[0], dtype=np.int64)
+    for start in range(0, limbs.shape[0], block):
+        residue = (limbs[start : start + block] @ weights) % np.uint64(_PRIME)
+        out[start : start + block] = (residue * np.uint64(_MIX)) >> np.uint64(32)
+    return out
 
 
 class StateStore(Protocol):

@@ -12,6 +12,7 @@ does (hash, then equality).
 from __future__ import annotations
 
 import enum
+import random
 from collections.abc import Callable, Hashable
 from fractions import Fraction
 from typing import Any
@@ -118,13 +119,32 @@ def test_the_stores_agree_under_every_state_bound(argv: str) -> None:
     full = len(explore(system, props, store="object").graph)
     limits = [1, 2, 3, 5, 17, 100, 1000, 4095, 4096, 4097, 5000, 8191, 12345, 20000]
     for limit in [*(n for n in limits if n < full), full - 1, full, full + 1]:
-        bounds = Bounds(max_states=limit)
-        found = both(lambda store, b=bounds: explore(system, props, bounds=b, store=store))
+        found = both(bounded(system, props, Bounds(max_states=limit)))
         assert len(found["keys"]) == min(len(found["keys"]), full)
         assert found["complete"] == (found["stopped"] is None)
     for depth in [1, 2, 5]:
-        bounds = Bounds(max_depth=depth)
-        both(lambda store, b=bounds: explore(system, props, bounds=b, store=store))
+        both(bounded(system, props, Bounds(max_depth=depth)))
+
+
+def bounded(
+    system: System, props: list[Property], bounds: Bounds, *, edges: bool | None = None
+) -> Callable[[str], Exploration]:
+    """An exploration of ``system`` under ``bounds``, with the store named."""
+    return lambda store: explore(system, props, bounds=bounds, edges=edges, store=store)
+
+
+@pytest.mark.parametrize("argv", ["election -n 3", "flip ring"])
+def test_the_stores_agree_with_edges_under_state_bounds(argv: str) -> None:
+    """The full path keeps edges and expands runs in a batch too: a bound stops both stores
+    before the same state, with the same edges recorded (every expanded state closed)."""
+    system, props = flip_ring() if argv == "flip ring" else build(argv)
+    full = len(explore(system, props, edges=True, store="object").graph)
+    for limit in [1, 2, 17, 1000, 2049, 4097, full - 1, full, full + 1]:
+        found = both(bounded(system, props, Bounds(max_states=limit), edges=True))
+        starts, targets = found["edges"][0], found["edges"][1]
+        assert starts[0] == 0 and starts[-1] == len(targets)
+        assert all(0 <= t < len(found["keys"]) for t in targets)
+    assert found["complete"] and len(starts) - 1 == len(found["keys"]) and len(targets) > 500
 
 
 @pytest.mark.parametrize("argv", ["election -n 3", "loop -n 3", "mutex", "token-ring -n 3"])
@@ -195,6 +215,24 @@ def test_an_exploration_with_colliding_hashes_agrees(monkeypatch: pytest.MonkeyP
     system, props = build("election -n 3")
     found = both(lambda store: explore(system, props, store=store))
     assert len(found["keys"]) == len(explore(system, props, store="object").graph)
+
+
+@pytest.mark.parametrize("width", [1, 2, 3, 7, 8, 9, 16, 31, 32, 33, 100])
+def test_batches_and_single_keys_hash_alike(width: int) -> None:
+    """Keys placed one at a time (hashed in Python) are found by a batch (hashed in numpy
+    from the bytes), and keys placed by a batch are found one at a time, at every width."""
+    rng = random.Random(width)
+    keys = list(dict.fromkeys(rng.randbytes(width) for _ in range(600)))
+    half = len(keys) // 2
+    store = FlatStore()
+    for n, key in enumerate(keys[:half]):
+        assert store.add(key, n) == (n, True)
+    found = store.find_many(keys)
+    assert list(found) == [*range(half), *[-1] * (len(keys) - half)]
+    assert store.extend(keys[half:], [0] * (len(keys) - half)) == half
+    assert [store.get(k) for k in keys] == list(range(len(keys)))
+    assert list(store.find_many(keys[::-1])) == list(range(len(keys)))[::-1]
+    assert store.keys_between(0, len(keys)) == keys
 
 
 def test_the_table_grows_and_truncates() -> None:
