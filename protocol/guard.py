@@ -55,7 +55,8 @@ _MB = 1024 * 1024
 
 
 class BudgetError(Exception):
-    """A budget ran out before the work finished (``reason``: max_memory or max_seconds)."""
+    """A budget ran out before the work finished (``reason``: max_memory, max_seconds or
+    max_cpu_seconds)."""
 
     def __init__(self, reason: str, message: str) -> None:
         super().__init__(message)
@@ -116,25 +117,33 @@ class Guard:
 
     ``max_memory_mb`` bounds the resident memory; an address-space limit (``ulimit -v``) is
     respected too, with a tenth of it kept free, since that is where a ``MemoryError`` comes
-    from. ``max_seconds`` counts from the guard's creation.
+    from. ``max_seconds`` (wall clock) and ``max_cpu_seconds`` (this process's CPU time, all
+    its threads: what the work costs whatever else the machine runs) count from the guard's
+    creation.
     """
 
     max_memory_mb: float | None = None
     max_seconds: float | None = None
+    max_cpu_seconds: float | None = None
     report: Report | None = None
     on_interrupt: Callable[[], None] | None = None
     """Called when a Ctrl-C is turned into a partial result (the command line ignores further
     Ctrl-C then, so the partial report gets printed)."""
     started: float = field(default_factory=time.perf_counter)
+    cpu_started: float = field(default_factory=time.process_time)
     _address_mb: float | None = field(default_factory=address_space_limit_mb, repr=False)
     _read_at: float = field(default=-1.0, repr=False)
     _over: str | None = field(default=None, repr=False)
 
     def exceeded(self) -> str | None:
-        """The budget that ran out (``"max_memory"``, ``"max_seconds"``), or None."""
+        """The budget that ran out (``"max_memory"``, ``"max_seconds"``,
+        ``"max_cpu_seconds"``), or None."""
         now = time.perf_counter()
         if self.max_seconds is not None and now - self.started > self.max_seconds:
             return "max_seconds"
+        cpu = self.max_cpu_seconds
+        if cpu is not None and time.process_time() - self.cpu_started > cpu:
+            return "max_cpu_seconds"
         if now - self._read_at >= MEMORY_EVERY:
             self._read_at = now
             address = self._address_mb
@@ -148,6 +157,8 @@ class Guard:
         """One line saying which budget ran out."""
         if reason == "max_seconds":
             return f"stopped after {self.max_seconds:g} s (the time budget)"
+        if reason == "max_cpu_seconds":
+            return f"stopped after {self.max_cpu_seconds:g} CPU s (the CPU time budget)"
         limit = self.max_memory_mb if self._over_resident() else self._address_limit()
         return f"stopped at {memory_mb():,.0f} MB resident (the memory budget is {limit:,.0f} MB)"
 

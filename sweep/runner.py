@@ -204,7 +204,14 @@ def _term_as_interrupt() -> Iterator[None]:
 
 def _serial(sweep: Sweep, cell: Cell, limits: str) -> dict[str, Any]:
     lim = sweep.limits
-    return run_cell(sweep.study.name, cell.config, lim.max_seconds, lim.max_memory, limits)
+    return run_cell(
+        sweep.study.name,
+        cell.config,
+        lim.max_seconds,
+        lim.max_memory,
+        limits,
+        max_cpu_seconds=lim.max_cpu_seconds,
+    )
 
 
 def _distributed(
@@ -238,6 +245,7 @@ def _distributed(
                     lim.max_seconds,
                     lim.max_memory,
                     limits,
+                    max_cpu_seconds=lim.max_cpu_seconds,
                     pure=False,
                     key=f"{sweep.study.name}-{i}-{time.time_ns()}",
                 )

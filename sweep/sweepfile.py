@@ -10,6 +10,7 @@
     delay = [1, 2, 3]
     [limits]                         # per cell
     max_seconds = 600                # wall seconds of the cell's run
+    max_cpu_seconds = 300            # CPU seconds of the worker process in the cell's run
     max_memory = 4000                # MB resident of the worker running it
 
 The cells are the product of the grid (fields left out take their defaults; an index field's
@@ -51,20 +52,27 @@ MAX_CELLS = 1_000_000
 MAX_FILE_CHARS = 1_000_000
 
 _KEYS = ("study", "description", "grid", "seeds", "limits")
-_LIMITS = ("max_seconds", "max_memory")
+_LIMITS = ("max_seconds", "max_memory", "max_cpu_seconds")
 
 
 @dataclass(frozen=True)
 class Limits:
-    """Per-cell limits: wall seconds of the run, MB resident of the worker running it."""
+    """Per-cell limits: wall seconds of the run, MB resident of the worker running it, and
+    CPU seconds of the worker process in the run (what `sweep.worker` records as
+    ``cpu_seconds``: a busy machine stretches a cell's wall time, not its CPU time, so a CPU
+    budget stops the same cells on a loaded machine as on a quiet one)."""
 
     max_seconds: float | None = None
     max_memory: float | None = None
+    max_cpu_seconds: float | None = None
 
     def text(self) -> str:
-        """As recorded beside a stopped cell (a cell stopped under other limits runs again)."""
+        """As recorded beside a stopped cell (a cell stopped under other limits runs again).
+        ``max_cpu_seconds`` is written only when set, so the rows of files run before it
+        existed keep their limits."""
+        given = [k for k in _LIMITS if k != "max_cpu_seconds" or self.max_cpu_seconds is not None]
         return ";".join(
-            f"{k}={getattr(self, k) if getattr(self, k) is not None else ''}" for k in _LIMITS
+            f"{k}={getattr(self, k) if getattr(self, k) is not None else ''}" for k in given
         )
 
 
@@ -243,7 +251,7 @@ def _limits(raw: object) -> Limits:
     if raw is None:
         return Limits()
     if not isinstance(raw, dict):
-        raise SweepError("limits must be a table ([limits] with max_seconds, max_memory)")
+        raise SweepError(f"limits must be a table ([limits] with {', '.join(_LIMITS)})")
     unknown = [k for k in raw if k not in _LIMITS]
     if unknown:
         raise SweepError(f"limits: unknown limit {unknown[0]!r} (limits: {', '.join(_LIMITS)})")

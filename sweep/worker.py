@@ -2,8 +2,9 @@
 
 `run_cell` is the task Dask ships (by name: the worker imports this module and looks the study
 up, so nothing heavy is pickled). The limits are a `protocol.guard.Guard` in force around the
-run, which the checker's search, the samplers and the physics loop poll: a cell over its time
-or memory budget comes back ``stopped`` with the budget named, not as a dead worker. Peak
+run, which the checker's search, the samplers and the physics loop poll: a cell over its wall
+time, CPU time (this process's, as ``cpu_seconds`` measures it) or memory budget comes back
+``stopped`` with the budget named, not as a dead worker. Peak
 memory is the worker process's resident memory, sampled every 20 ms while the cell runs (the
 worker's own ~100 MB included).
 """
@@ -54,17 +55,25 @@ def run_cell(
     max_seconds: float | None = None,
     max_memory: float | None = None,
     limits: str = "",
+    *,
+    max_cpu_seconds: float | None = None,
 ) -> dict[str, Any]:
     """Run one cell of ``study``: its figures and ``status``, ``states``, ``seconds``,
     ``cpu_seconds``, ``peak_mb``, ``worker``, ``limits``, ``error`` and ``finished``."""
     s = get(study)
     for module in s.imports:  # once per worker: not part of the first cell's seconds
         importlib.import_module(module)
-    guard = Guard(max_memory_mb=max_memory, max_seconds=max_seconds)
     figures: dict[str, Any] = {}
     states: int | None = None
     status, error = "ok", ""
     start, cpu = time.perf_counter(), time.process_time()
+    guard = Guard(
+        max_memory_mb=max_memory,
+        max_seconds=max_seconds,
+        max_cpu_seconds=max_cpu_seconds,
+        started=start,
+        cpu_started=cpu,
+    )
     with PeakMemory() as peak:
         try:
             with guarded(guard):

@@ -44,6 +44,9 @@ MALFORMED = [
     ),
     (GOOD + "[limits]\nmax_hours = 1\n", "unknown limit 'max_hours'"),
     (GOOD + "[limits]\nmax_seconds = -1\n", "max_seconds must be a positive"),
+    (GOOD + "[limits]\nmax_cpu_seconds = 0\n", "max_cpu_seconds must be a positive"),
+    (GOOD + '[limits]\nmax_cpu_seconds = "1h"\n', "max_cpu_seconds must be a number"),
+    (GOOD + "[limits]\nmax_cpu_seconds = inf\n", "max_cpu_seconds must be a positive finite"),
     (
         'study = "loop-verdicts"\n[grid]\nmodules = 4\ndelay = 1\nreading = "all"\n'
         "configuration = 14\n",
