@@ -178,3 +178,26 @@ def test_configured_studies_take_their_ranges_and_refusals_from_the_typed_config
     with pytest.raises(SweepError, match="table repaired: Table 3 is for 6 modules, got modules 8"):
         parse(text)
     assert [c.config["modules"] for c in parse(text.replace("[6, 8]", "6")).cells()] == [6]
+
+
+def test_the_recovery_sweep_files_grid_the_runs_of_the_sim_helper() -> None:
+    """``sweeps/recover_*.toml`` are `sim.scenarios.sweep`'s grids (the sim package cannot
+    import the sweep package, so its long tests keep their own loop over the same runs)."""
+    from sim.scenarios.sweep import grid
+
+    fields = ("modules", "table", "side", "leader", "seed", "torque")
+
+    def runs(configs: list[dict[str, object]]) -> set[tuple[object, ...]]:
+        return {tuple(c[f] for f in fields) for c in configs}
+
+    six = [c.config for c in load(SWEEPS / "recover_n6.toml").cells()]
+    helper = [
+        run
+        for table in ("repaired", "printed")
+        for leaders in ("all", "elected")
+        for run in grid(6, table, leaders=leaders, seeds=range(4))
+    ]
+    assert len(six) == len(helper) == 112 and runs(six) == runs(helper)
+    planned = [c.config for c in load(SWEEPS / "recover_n8_n10.toml").cells()]
+    helper = [run for n in (8, 10) for run in grid(n, "planned", leaders="all")]
+    assert len(planned) == len(helper) == 36 and runs(planned) == runs(helper)
