@@ -252,3 +252,12 @@ def test_losing_the_scheduler_mid_sweep_leaves_a_complete_file_and_says_so(
     again = run_sweep(parse(calibrate(30, 0.1)), out, workers=0)
     assert (again.skipped, again.ok) == (len(rows), 30 - len(rows))
     assert sorted(r["index"] for r in read_rows(out)) == list(range(30))
+
+
+def test_a_worker_stops_a_cell_at_its_cpu_budget(client: Any, tmp_path: Path) -> None:
+    sweep = parse(calibrate(2, 30) + "[limits]\nmax_cpu_seconds = 0.2\n")
+    summary = run_sweep(sweep, tmp_path / "out", client=client)
+    rows = read_rows(tmp_path / "out")
+    assert summary.stopped == 2 and all(r["status"] == "stopped" for r in rows)
+    assert all(r["error"] == "stopped after 0.2 CPU s (the CPU time budget)" for r in rows)
+    assert all(r["seconds"] < 30 for r in rows)  # long before the cell's 30 s of spinning
