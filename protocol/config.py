@@ -231,10 +231,24 @@ def _bounded(name: str, value: Any, meta: Option) -> None:
         raise ConfigError(f"{name} must be at most {meta.high:g}{why}, got {value:,}")
 
 
+MAX_FILE_BYTES = 1 << 20
+"""The largest configuration file read (a run's is a few hundred bytes)."""
+
+
 def load_mapping(path: Path) -> dict[str, Any]:
     """A TOML or JSON file (by its suffix; TOML otherwise) as a mapping, or `ConfigError`."""
     try:
-        text = path.read_text(encoding="utf-8")
+        if not path.is_file():  # a fifo or /dev/zero would be read for ever
+            what = "does not exist" if not path.exists() else "is not a regular file"
+            raise ConfigError(f"cannot read {path}: it {what}")
+        with path.open("rb") as stream:
+            raw = stream.read(MAX_FILE_BYTES + 1)
+        if len(raw) > MAX_FILE_BYTES:
+            raise ConfigError(
+                f"{path} is larger than {MAX_FILE_BYTES // 1024:,} KiB: a configuration is a "
+                "few lines"
+            )
+        text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as err:
         raise ConfigError(f"cannot read {path}: {getattr(err, 'strerror', None) or err}") from None
     try:

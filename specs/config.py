@@ -160,12 +160,12 @@ def network_of(config: ModelConfig, default: Network | None = None) -> Network:
     net = Network.parse(text) if text != "fifo" or default is None else default
     if net.deadline is not None and net.deadline > MAX_DEADLINE:
         raise NetworkError(
-            f"--network deadline must be at most {MAX_DEADLINE} ({_LATE}), got {net.deadline:,}"
+            f"`network` deadline must be at most {MAX_DEADLINE} ({_LATE}), got {net.deadline:,}"
         )
     if config.delay is not None:
         if text != "fifo" and net.deadline not in (None, config.delay):
             raise NetworkError(
-                f"--delay {config.delay} and --network deadline={net.deadline} disagree"
+                f"`delay` {config.delay} and `network` deadline={net.deadline} disagree"
             )
         net = replace(net, deadline=config.delay)
     return net
@@ -182,7 +182,7 @@ def topology_of(config: ModelConfig, default: Topology) -> Topology:
 def parse_topology(text: str) -> Topology:
     """A topology's text (``"0.B-1.F ..."``) or JSON, with a line naming what is wrong."""
     if not text.strip():
-        raise SpecError("--topology is empty")
+        raise SpecError("`topology` is empty")
     if text.lstrip().startswith("{"):
         return Topology.from_json(text)
     return Topology.parse(text, multi=True)

@@ -287,37 +287,37 @@ def _commands(text: str) -> tuple[Remote, ...]:
         try:
             out.append(Remote(word))
         except ValueError:
-            raise SpecError(f"--commands takes TURN, ROLL, STOP, got {word!r}") from None
+            raise SpecError(f"`commands` takes TURN, ROLL, STOP, got {word!r}") from None
     return tuple(out)
 
 
 def _world(args: WorldConfig) -> World:
     from protocol.commands.guard import OptionError
 
-    needs = [("--command-budget", "it bounds the remote commands the checker sends")]
+    needs = [("`command_budget`", "it bounds the remote commands the checker sends")]
     if isinstance(args, ModesConfig):
-        needs.append(("--receivers", "it says who hears the remote commands"))
+        needs.append(("`receivers`", "it says who hears the remote commands"))
     for flag, why in needs:
-        if getattr(args, flag[2:].replace("-", "_")) is not None and args.commands is None:
-            raise OptionError(f"{flag} needs --commands: {why}")
+        if getattr(args, flag.strip("`")) is not None and args.commands is None:
+            raise OptionError(f"{flag} needs `commands`: {why}")
     for flag in ("falls", "tips", "command_budget", "steps"):
         value = getattr(args, flag) or 0
         if value < 0:
-            raise SpecError(f"--{flag.replace('_', '-')} must be at least 0")
+            raise SpecError(f"`{flag}` must be at least 0")
         if value > MAX_BUDGET:
             raise SpecError(
-                f"--{flag.replace('_', '-')} must be at most {MAX_BUDGET} (each one more "
+                f"`{flag}` must be at most {MAX_BUDGET} (each one more "
                 f"multiplies the states), got {value:,}"
             )
     if not 1 <= args.steps <= 9:
-        raise SpecError(f"--steps must be 1..9, got {args.steps}")
+        raise SpecError(f"`steps` must be 1..9, got {args.steps}")
     return World(falls=args.falls, sides=_sides(args.sides), tips=args.tips)
 
 
 def _delay(args: ModelConfig) -> int:
     net = network_of(args, Network(deadline=1))
     if net.lossy or net.duplicating or net.capacity is not None or net.order.value != "fifo":
-        raise SpecError("the module program is checked on reliable FIFO links: --delay D only")
+        raise SpecError("the module program is checked on reliable FIFO links: `delay` D only")
     return 1 if net.deadline is None else net.deadline
 
 
@@ -326,10 +326,10 @@ def _modes_build(args: ModesConfig) -> Built:
 
     _world(args)  # --steps and the budgets, before the toy plan is built
     if args.topology:
-        raise SpecError("modes run on a ring of --modules N; it takes no --topology")
+        raise SpecError("modes run on a ring of `modules` N; it takes no `topology`")
     n, delay = args.n, _delay(args)
     if n < 2:
-        raise SpecError(f"--modules must be at least 2, got {n}")
+        raise SpecError(f"`modules` must be at least 2, got {n}")
     reading = args.reading
     literal = ("fallthrough", "command_overrides", "roll_before_size")
     fixed_one = {
@@ -372,7 +372,7 @@ def _sources(text: str) -> dict[str, Source]:
     words = {w.strip() for w in text.split(",") if w.strip()}
     known = {"oracle", "none", "ac", "size", "leader", "all"}
     if not words or words - known:
-        raise SpecError(f"--sources takes {', '.join(sorted(known))}, got {text!r}")
+        raise SpecError(f"`sources` takes {', '.join(sorted(known))}, got {text!r}")
     every = "all" in words
     return {
         "types": Source.PROTOCOL if every or "ac" in words else Source.ORACLE,
@@ -391,7 +391,7 @@ def _controller_build(args: ProgramConfig) -> Built:
     _world(args)  # --steps and the budgets, before the toy plan is built
     n, delay = args.n, _delay(args)
     if n < 2:
-        raise SpecError(f"--modules must be at least 2, got {n}")
+        raise SpecError(f"`modules` must be at least 2, got {n}")
     start = chain(n) if args.start == "chain" else ring(n)
     topology = topology_of(args, start)
     n = topology.modules
@@ -403,7 +403,7 @@ def _controller_build(args: ProgramConfig) -> Built:
         **_sources(args.sources),
     }
     if args.ids < 1:
-        raise SpecError(f"--ids must be at least 1, got {args.ids}")
+        raise SpecError(f"`ids` must be at least 1, got {args.ids}")
     config = (
         ControllerConfig.paper(**options)
         if args.paper

@@ -251,7 +251,7 @@ def election_system(
     if n < 2:
         raise SpecError(f"an election ring needs at least 2 modules, got {n}")
     if ids is not None and ids < 1:
-        raise SpecError(f"--ids must be at least 1, got {ids}")
+        raise SpecError(f"`ids` must be at least 1, got {ids}")
     program = automaton or Election(size=n, ids=ids, rounds=rounds, count_rounds=count_rounds)
     return Abstracted(
         ring(n),
@@ -287,14 +287,14 @@ def _build(args: ElectionConfig) -> Built:
 
     net = network_of(args, Network())
     if net.lossy or net.duplicating or net.timed or net.capacity is not None:
-        raise SpecError("the election model takes --network fifo or unordered only")
+        raise SpecError("the election model takes `network` fifo or unordered only")
     if args.topology:
-        raise SpecError("the election runs on a ring of --modules N; it takes no --topology")
+        raise SpecError("the election runs on a ring of `modules` N; it takes no `topology`")
     rounds = Rounds(args.rounds)
     automaton = None
     if args.variant is not None:
         if rounds is not Rounds.NUMBERS or args.network not in (None, "fifo"):
-            raise SpecError(f"--variant {args.variant} fixes its own --rounds and --network")
+            raise SpecError(f"`variant` {args.variant} fixes its own `rounds` and `network`")
         automaton, rounds, forced = VARIANTS[args.variant](args.n, args.ids)
         net = Network(order=forced) if forced is not None else net
     system = election_system(

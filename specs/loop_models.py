@@ -117,10 +117,15 @@ def loop_params(args: LoopConfig, n: int, delay: int) -> LoopParams:
     for name in ("period", "timeout", "numbers", "memory"):
         value = getattr(args, name, None)
         if value is not None and value < 1:
-            raise SpecError(f"--{name} must be at least 1, got {value}")
-    cap("--numbers", args.numbers, high=MAX_NUMBERS, why="every draw has that many outcomes")
-    for flag in ("--period", "--timeout", "--memory"):
-        cap(flag, getattr(args, flag[2:], None), high=MAX_TICKS, why="a counter a module keeps")
+            raise SpecError(f"`{name}` must be at least 1, got {value}")
+    cap("`numbers`", args.numbers, high=MAX_NUMBERS, why="every draw has that many outcomes")
+    for flag in ("`period`", "`timeout`", "`memory`"):
+        cap(
+            flag,
+            getattr(args, flag.strip("`"), None),
+            high=MAX_TICKS,
+            why="a counter a module keeps",
+        )
     lag = ac_lag(args.ac, delay) if args.ac else 0
     period = args.period or min_period(n, delay, memory=args.memory, lag=lag)
     timeout = args.timeout or min_timeout(n, delay, period)
@@ -158,22 +163,27 @@ def build_loop(args: LoopConfig) -> Built:
     topology = topology_of(args, chain(args.n))
     n, delay = topology.modules, _delay(args)
     if args.changes < 0:
-        raise SpecError(f"--changes must be >= 0, got {args.changes}")
+        raise SpecError(f"`changes` must be >= 0, got {args.changes}")
     if args.ac is not None and args.ac < 1:
-        raise SpecError(f"--ac needs a probe period of at least 1, got {args.ac}")
-    for flag in ("--ac", "--window", "--changes", "--capacity"):
-        cap(flag, getattr(args, flag[2:], None), high=MAX_TICKS, why="a counter the model keeps")
+        raise SpecError(f"`ac` needs a probe period of at least 1, got {args.ac}")
+    for flag in ("`ac`", "`window`", "`changes`", "`capacity`"):
+        cap(
+            flag,
+            getattr(args, flag.strip("`"), None),
+            high=MAX_TICKS,
+            why="a counter the model keeps",
+        )
     if args.ac and args.anywhere:
-        raise SpecError("--anywhere is for oracle types; with --ac loops open where they closed")
+        raise SpecError("`anywhere` is for oracle types; with `ac` loops open where they closed")
     if args.window is not None and not args.ac:
-        raise SpecError("--window is AC's: give --ac P too")
+        raise SpecError("`window` is AC's: give `ac` P too")
     params = loop_params(args, n, delay)
     reading = Reading(args.protocol or Reading.PAPER.value)
     bug = Bug(args.variant) if args.variant else None
     if bug is not None and args.protocol is not None:
         raise SpecError(
-            f"--variant {bug.value} is a known-buggy change of the fixed reading: "
-            "it takes no --protocol"
+            f"`variant` {bug.value} is a known-buggy change of the fixed reading: "
+            "it takes no `protocol`"
         )
     if bug is not None:
         reading = Reading.FIXED
@@ -221,9 +231,9 @@ def build_ac(args: AcConfig) -> Built:
     topology = topology_of(args, chain(args.n))
     delay = _delay(args)
     if args.period < 1 or (args.window is not None and args.window < 0):
-        raise SpecError("AC needs --period >= 1 and --window >= 0")
-    for flag in ("--period", "--window"):
-        cap(flag, getattr(args, flag[2:]), high=MAX_TICKS, why="a counter a module keeps")
+        raise SpecError("AC needs `period` >= 1 and `window` >= 0")
+    for flag in ("`period`", "`window`"):
+        cap(flag, getattr(args, flag.strip("`")), high=MAX_TICKS, why="a counter a module keeps")
     reading = Reading.FIXED if args.oriented else Reading.PAPER
     ac = adaptive_communication(reading, period=args.period, delay=delay, window=args.window)
     system = ac_system(topology, ac, delay=delay, changes=args.changes)
@@ -246,10 +256,10 @@ def topology_config(
     for key, raw in params.items():
         if key not in fields or key in _NOT_PARAMS:
             known = sorted(k for k in fields if k not in _NOT_PARAMS)
-            raise SpecError(f"unknown --param {key!r} (have: {', '.join(known)})")
+            raise SpecError(f"unknown `param` {key!r} (have: {', '.join(known)})")
         values[key] = _convert(key, raw, fields[key][0])
     if "variant" in values and "protocol" in values:
-        raise SpecError("--param variant is a buggy change of the fixed reading: no protocol")
+        raise SpecError("`param` variant is a buggy change of the fixed reading: no protocol")
     if values.get("changes"):
         raise SpecError(
             "topologies --check gives each configuration's verdict as it stands; "
@@ -259,7 +269,7 @@ def topology_config(
     try:
         return cls(**values)
     except ConfigError as err:
-        raise SpecError(f"--param {err}") from None
+        raise SpecError(f"`param` {err}") from None
 
 
 _NOT_PARAMS = frozenset({"modules", "topology", "delay", "network"})
@@ -269,13 +279,13 @@ _NOT_PARAMS = frozenset({"modules", "topology", "delay", "network"})
 def _convert(key: str, raw: str, kind: type) -> Any:
     if kind is bool:
         if raw.lower() not in ("1", "true", "yes", "0", "false", "no"):
-            raise SpecError(f"--param {key} needs true or false, got {raw!r}")
+            raise SpecError(f"`param` {key} needs true or false, got {raw!r}")
         return raw.lower() in ("1", "true", "yes")
     if kind is int:
         try:
             return int(raw)
         except ValueError:
-            raise SpecError(f"--param {key} needs an integer, got {raw!r}") from None
+            raise SpecError(f"`param` {key} needs an integer, got {raw!r}") from None
     return raw
 
 

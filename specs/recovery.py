@@ -126,7 +126,7 @@ def recovery_automaton(
         raise SpecError(f"reading must be paper or fixed, got {reading!r}")
     fixed = reading == "fixed"
     if fixed and advance is Advance.TIMER:
-        raise SpecError("the fixed recovery advances on returns: use --advance return|settle")
+        raise SpecError("the fixed recovery advances on returns: use `advance` return|settle")
     return Recovery(
         Plan.toy(modules=modules, steps=steps),
         advance=advance,
@@ -331,37 +331,37 @@ def _honoured(args: RecoveryConfig, advance: Advance) -> None:
     from protocol.commands.guard import cap
 
     if args.period is not None and advance is not Advance.TIMER:
-        raise SpecError(f"--period times --advance timer; --advance {advance.value} never reads it")
+        raise SpecError(f"`period` times `advance` timer; `advance` {advance.value} never reads it")
     if args.settle is not None and advance is not Advance.SETTLE:
-        raise SpecError(f"--settle is --advance settle's; --advance {advance.value} never reads it")
+        raise SpecError(f"`settle` is `advance` settle's; `advance` {advance.value} never reads it")
     if args.retransmit is not None and args.reading != "fixed":
-        raise SpecError("--retransmit is one of the fixes: give --reading fixed")
-    for flag in ("--period", "--settle", "--retransmit"):
-        cap(flag, getattr(args, flag[2:]), high=10_000, why="a timer a module keeps")
-    cap("--size", args.size, low=1, high=2 * args.n, why="twice the ring is wrong enough")
+        raise SpecError("`retransmit` is one of the fixes: give `reading` fixed")
+    for flag in ("`period`", "`settle`", "`retransmit`"):
+        cap(flag, getattr(args, flag.strip("`")), high=10_000, why="a timer a module keeps")
+    cap("`size`", args.size, low=1, high=2 * args.n, why="twice the ring is wrong enough")
 
 
 def _build(args: RecoveryConfig) -> Built:
     if args.topology:
-        raise SpecError("recovery runs on a ring of --modules N; it takes no --topology")
+        raise SpecError("recovery runs on a ring of `modules` N; it takes no `topology`")
     net = network_of(args, Network())
     if net.order.value != "fifo" or net.lossy or net.duplicating or net.capacity is not None:
-        raise SpecError("recovery takes --delay D and --faults; --network must be fifo")
+        raise SpecError("recovery takes `delay` D and `faults`; `network` must be fifo")
     n = args.n
     if args.steps < 1 or args.steps > 12:
-        raise SpecError(f"--steps must be 1..12, got {args.steps}")
+        raise SpecError(f"`steps` must be 1..12, got {args.steps}")
     default = Advance.TIMER if args.reading == "paper" else Advance.SETTLE
     advance = Advance(args.advance) if args.advance else default
     _honoured(args, advance)
     delay = net.deadline if net.deadline is not None else 1
     period = args.period if args.period is not None else n * delay + 1
     retransmit = args.retransmit if args.retransmit is not None else n * delay + 1
-    for flag, value in (("--period", period), ("--retransmit", retransmit)):
+    for flag, value in (("`period`", period), ("`retransmit`", retransmit)):
         if value < 1:
             raise SpecError(f"{flag} must be at least 1, got {value}")
     settle = 1 if args.settle is None else args.settle
     if settle < 0:
-        raise SpecError(f"--settle must be at least 0, got {settle}")
+        raise SpecError(f"`settle` must be at least 0, got {settle}")
     recovery = recovery_automaton(
         n,
         steps=args.steps,
@@ -377,11 +377,11 @@ def _build(args: RecoveryConfig) -> Built:
         recovery,
         delay=net.deadline,
         believed=args.size,
-        leaders=_ints(args.leaders, "--leaders"),
+        leaders=_ints(args.leaders, "`leaders`"),
         faults=faults,
     )
     timing = "untimed" if net.deadline is None else f"D = {net.deadline}"
-    chosen = _ints(args.leaders, "--leaders")
+    chosen = _ints(args.leaders, "`leaders`")
     return Built(
         system,
         recovery_properties(recovery.last, leader=chosen[0] if len(chosen) == 1 else None),

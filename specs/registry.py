@@ -74,7 +74,7 @@ def require_affordable(n: int, ids: int, max_states: int | None) -> None:
     if not draws_fit(n, ids, max_states):
         raise SpecError(
             f"{n} modules drawing from 1..{ids} give {ids}^{n} first draws, more than "
-            f"--max-states {budget:,} allows; choose a smaller ring or id range"
+            f"`max_states` {budget:,} allows; choose a smaller ring or id range"
         )
 
 
@@ -156,13 +156,13 @@ def build(
         known = ", ".join(spec.variants) or "none"
         raise SpecError(f"{spec.name} has no variant {config.variant!r} (variants: {known})")
     n = spec.default_modules if config.modules is None else config.modules
-    cap("--modules", n, low=spec.min_modules, high=spec.max_modules, why=spec.too_big)
+    cap("`modules`", n, low=spec.min_modules, high=spec.max_modules, why=spec.too_big)
     topology = None if config.topology is None else parse_topology(config.topology)
     if topology is not None:
-        cap("--topology size", topology.modules, high=spec.max_modules, why=spec.too_big)
+        cap("`topology` size", topology.modules, high=spec.max_modules, why=spec.too_big)
         if config.modules is not None and config.modules != topology.modules:
             raise SpecError(
-                f"--modules {config.modules} but --topology has {topology.modules} modules "
+                f"`modules` {config.modules} but `topology` has {topology.modules} modules "
                 f"(prefix it with n={config.modules} to add unlinked ones)"
             )
     network_of(config)  # the links' text is valid even for models that fix their own
@@ -178,9 +178,9 @@ def _honoured(name: str, config: ModelConfig, built: Built, topology: Any) -> No
     """Refuse a ``modules``, ``topology``, ``network`` or ``delay`` the built model ignores."""
     system = built.system
     if config.modules is not None and system.n != config.modules:
-        raise SpecError(f"{name} runs {system.n} modules: it takes no --modules {config.modules}")
+        raise SpecError(f"{name} runs {system.n} modules: it takes no `modules` {config.modules}")
     if topology is not None and system.topology != topology:
-        raise SpecError(f"{name} runs on {system.topology}: it takes no --topology")
+        raise SpecError(f"{name} runs on {system.topology}: it takes no `topology`")
     asked: dict[str, Any] = {}
     if config.network is not None:
         parsed, default = Network.parse(config.network), Network()
@@ -191,7 +191,7 @@ def _honoured(name: str, config: ModelConfig, built: Built, topology: Any) -> No
     for field_name, value in asked.items():
         if getattr(system.network, field_name) != value:
             by_delay = field_name == "deadline" and config.delay is not None
-            flag = f"--delay {config.delay}" if by_delay else f"--network {config.network}"
+            flag = f"`delay` {config.delay}" if by_delay else f"`network` {config.network}"
             raise SpecError(
                 f"{name} fixes its own links ({_describe(system.network)}): it does not take {flag}"
             )

@@ -148,7 +148,7 @@ def _check_sizes(n: int, ids: int) -> None:
     if n < 2:
         raise SpecError(f"a ring needs at least 2 modules, got {n}")
     if ids < 1:
-        raise SpecError(f"--ids must be at least 1, got {ids}")
+        raise SpecError(f"`ids` must be at least 1, got {ids}")
 
 
 @dataclass(frozen=True)
@@ -363,14 +363,14 @@ def _build(args: RingSizeConfig) -> Built:
     net = network_of(args, Network())
     n = args.n
     if args.topology:
-        raise SpecError("ring size runs on a ring of --modules N; it takes no --topology")
+        raise SpecError("ring size runs on a ring of `modules` N; it takes no `topology`")
     if args.quiet is None:
         if net.timed or net.lossy or net.duplicating or net.capacity is not None:
-            raise SpecError("ring size without --quiet takes --network fifo or unordered only")
+            raise SpecError("ring size without `quiet` takes `network` fifo or unordered only")
         system = ringsize_system(n, args.ids, order=net.order)
         return Built(system, ringsize_properties(n), f"Itai-Rodeh ring size, N={n}, R={args.ids}")
     if net.deadline is None:
-        raise SpecError("--quiet Q needs discrete time: give --delay D")
+        raise SpecError("`quiet` Q needs discrete time: give `delay` D")
     system = quiet_system(n, args.ids, quiet=args.quiet, deadline=net.deadline)
     return Built(
         system,

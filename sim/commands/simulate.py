@@ -24,21 +24,17 @@ from typing import Any
 
 from protocol.checker.msc import write_msc
 from protocol.checker.properties import Kind, Property
-from protocol.checker.simulate import simulate
 from protocol.checker.trace import Trace, TraceError, render_text
-from protocol.commands.guard import cap, check_outputs, read_text
+from protocol.commands.guard import check_outputs, read_text
+from protocol.commands.options import add_options, config_from
 from specs.commands.models import add_model_options, build_model
 from specs.registry import Built, SpecError, models
 from specs.traces import replay, trace_json
+from specs.walks import WalkConfig, walk
 
 __all__ = ["INPUT_ERRORS", "register"]
 
 INPUT_ERRORS: tuple[type[Exception], ...] = (TraceError,)
-
-MAX_RUNS = 100_000
-MAX_STEPS = 1_000_000
-MAX_WORK = 50_000_000
-"""Most walk steps in all (runs x steps): about an hour of stepping a small model."""
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -53,18 +49,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     for spec in models().values():
         m = models_sub.add_parser(spec.name, help=spec.summary, description=spec.summary)
         add_model_options(m, spec)
-        m.add_argument("--runs", type=int, default=10, metavar="R", help="walks (default 10)")
-        m.add_argument(
-            "--length", type=int, default=500, metavar="K", help="steps per walk (default 500)"
-        )
-        m.add_argument("--seed", type=int, default=0, metavar="S")
-        m.add_argument(
-            "--environment",
-            type=float,
-            default=0.05,
-            metavar="W",
-            help="weight of an environment action against 1 for a protocol step",
-        )
+        add_options(m, WalkConfig)
         m.add_argument("--save", type=Path, metavar="FILE.json", help="write the traces found")
         m.add_argument(
             "--trace", type=Path, metavar="OUT.svg", help="chart the first violation (or witness)"
@@ -88,21 +73,11 @@ def _build(args: argparse.Namespace) -> Built:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    cap("--runs", args.runs, low=1, high=MAX_RUNS)
-    cap("--length", args.length, low=1, high=MAX_STEPS)
-    cap("--runs x --length", args.runs * args.length, high=MAX_WORK, why="about an hour")
-    cap("--environment", args.environment, low=0, high=1000)
+    walks = config_from(WalkConfig, args)
+    args.walks = walks
     check_outputs([("--save", args.save), ("--trace", args.trace)])
     built = _build(args)
-    result = simulate(
-        built.system,
-        built.properties,
-        runs=args.runs,
-        steps=args.length,
-        seed=args.seed,
-        environment_weight=args.environment,
-        sample_outcomes=True,
-    )
+    result = walk(built, walks)
     traces: dict[str, tuple[str, Trace]] = {
         **{name: ("violated", t) for name, t in result.violations.items()},
         **{name: ("witnessed", t) for name, t in result.witnessed.items()},
@@ -114,7 +89,7 @@ def _simulate(args: argparse.Namespace) -> int:
         elif prop.name in result.witnessed:
             verdict = f"witnessed in {len(result.witnessed[prop.name])} steps"
         elif prop.name in result.unmet:
-            verdict = f"not met at the end of {result.unmet[prop.name]} of {args.runs} walks"
+            verdict = f"not met at the end of {result.unmet[prop.name]} of {walks.runs} walks"
         elif prop.kind is Kind.SOMETIMES:
             verdict = "not witnessed"
         elif prop.kind is Kind.DEADLOCK:
@@ -132,12 +107,12 @@ def _simulate(args: argparse.Namespace) -> int:
     if args.trace is not None and chart is not None:
         write_msc(built.system, chart, args.trace, title=f"simulate {args.spec.name}")
     if args.format == "json":
-        summary = {"runs": args.runs, "length": args.length, "seed": args.seed}
+        summary = {"runs": walks.runs, "length": walks.length, "seed": walks.seed}
         verdicts = {name: verdict for name, _, verdict in rows}
         print(json.dumps({**data, **summary, "verdicts": verdicts}, indent=1))
     else:
         print(f"model {args.spec.name}: {built.description}")
-        print(f"{args.runs:,} walks of up to {args.length:,} steps, seed {args.seed}")
+        print(f"{walks.runs:,} walks of up to {walks.length:,} steps, seed {walks.seed}")
         width = max(len(name) for name, _, _ in rows)
         for name, kind, verdict in rows:
             print(f"  {name.ljust(width)}  {kind:<10}  {verdict}")
@@ -158,6 +133,7 @@ def _file(
             "model": args.spec.name,
             "options": args.model_config.to_mapping(),
         },
+        "walks": args.walks.to_mapping(),
         "model": args.spec.name,
         "description": built.description,
         "traces": {

@@ -124,11 +124,11 @@ def test_the_python_api_refuses_what_the_command_line_refuses() -> None:
         build("loop", LoopConfig(variant="x"))
     with pytest.raises(SpecError, match=r"takes a LoopConfig, not an? ElectionConfig"):
         build("loop", ElectionConfig())
-    with pytest.raises(SpecError, match="election model takes --network fifo or unordered"):
+    with pytest.raises(SpecError, match="election model takes `network` fifo or unordered"):
         build("election", ElectionConfig(modules=3, delay=1))
-    with pytest.raises(OptionError, match="--modules must be at most 2"):
+    with pytest.raises(OptionError, match="`modules` must be at most 2"):
         build("mutex", build_config("mutex", modules=3))
-    with pytest.raises(SpecError, match="ring size runs on a ring of --modules N"):
+    with pytest.raises(SpecError, match="ring size runs on a ring of `modules` N"):
         build("ringsize", build_config("ringsize", topology="0.B-1.F 1.B-2.F 2.B-0.F"))
     with pytest.raises(SpecError, match="first draws"):
         build("election", ElectionConfig(modules=6, ids=30), max_states=10)
@@ -243,3 +243,51 @@ def test_a_selection_the_model_cannot_take_is_refused_by_name(
 def test_a_malformed_property_list_is_refused_naming_the_field(value: Any, said: str) -> None:
     with pytest.raises(ConfigError, match=re.escape(said)):
         CheckConfig.from_mapping({"properties": value})
+
+
+# -- a refusal names the field from Python and the flag from the command line ---------------
+
+
+@pytest.mark.parametrize(
+    ("model", "fields", "python"),
+    [
+        ("recovery", {"steps": 40}, "`steps` must be 1..12, got 40"),
+        ("recovery", {"retransmit": 2}, "`retransmit` is one of the fixes: give `reading` fixed"),
+        ("loop", {"window": 3}, "`window` is AC's: give `ac` P too"),
+        ("loop", {"numbers": 99}, "`numbers` must be at most 64"),
+        ("modes", {"falls": 99}, "`falls` must be at most"),
+        ("modes", {"command_budget": 1}, "`command_budget` needs `commands`"),
+    ],
+)
+def test_a_model_refusal_names_the_field_from_python_and_the_flag_from_the_cli(
+    capsys: pytest.CaptureFixture[str], model: str, fields: dict[str, Any], python: str
+) -> None:
+    with pytest.raises((SpecError, OptionError)) as err:
+        RunConfig.from_mapping({"model": model, "options": fields}).build()
+    assert str(err.value).startswith(python) and "--" not in str(err.value)
+    argv = ["check", model]
+    for name, value in fields.items():
+        argv += [f"--{name.replace('_', '-')}", str(value)]
+    code, _, message = run(capsys, *argv)
+    flagged = re.sub(r"`(\w+)`", lambda m: "--" + m[1].replace("_", "-"), python)
+    assert code == 2 and message.startswith(f"rolltrack: error: {flagged}"), message
+    assert message.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    ("path", "said"),
+    [
+        ("/dev/zero", "cannot read /dev/zero: it is not a regular file"),
+        ("missing.toml", "it does not exist"),
+        ("big.toml", "is larger than 1,024 KiB: a configuration is a few lines"),
+    ],
+)
+def test_a_config_file_that_is_no_file_or_too_big_is_refused_before_reading_it(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, path: str, said: str
+) -> None:
+    """``--config /dev/zero`` read for ever before; a file is read up to 1 MiB, no further."""
+    where = Path(path) if path.startswith("/") else tmp_path / path
+    if path == "big.toml":
+        where.write_text("# " + "a" * (1 << 20))
+    code, _, err = run(capsys, "check", "--config", str(where))
+    assert code == 2 and said in err and err.count("\n") == 1

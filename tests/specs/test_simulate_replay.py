@@ -127,3 +127,26 @@ def test_a_liveness_lasso_replays_and_a_broken_lasso_is_not_reproduced(
     path.write_text(json.dumps(data))
     assert main(["replay", str(path)]) == 1
     assert "NOT reproduced" in capsys.readouterr().out
+
+
+def test_the_walks_are_a_typed_configuration_the_same_from_python_and_the_cli(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """``simulate``'s flags are `specs.walks.WalkConfig`'s; its JSON records the walks, and
+    Python's `walk` finds the same violation in the same steps for the same seed."""
+    from protocol.config import ConfigError
+    from specs.election import ElectionConfig
+    from specs.registry import build
+    from specs.walks import WalkConfig, walk
+
+    assert main([*BUGGY, "--seed", "5", "--format", "json"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert data["walks"] == {"runs": 20, "length": 500, "seed": 5, "environment": 0.05}
+    built = build("election", ElectionConfig(modules=3, variant="no-clash-bit"))
+    found = walk(built, WalkConfig.from_mapping(data["walks"])).violations["at most one leader"]
+    assert len(found) == len(data["traces"]["at most one leader"]["steps"]) - 1
+    with pytest.raises(ConfigError, match=r"^`runs` x `length` must be at most 50,000,000"):
+        WalkConfig(runs=1_000, length=100_000)
+    assert main(["simulate", "election", "--runs", "1000", "--length", "100000"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("rolltrack: error: --runs x --length must be at most 50,000,000")
