@@ -3,8 +3,9 @@ reference model of a quarter of a million states, against a hand-written minimal
 same model in the same run; and the symmetry reduction factor on rings of 4 to 8 modules.
 
 The two state stores (issue 15, `protocol.checker.store`) are measured side by side in the
-same run: states/s (wall clock and CPU time, the medians of `PAIRS` interleaved rounds, and
-the ratio flat/object within each round: its median, min and max), bytes per state as
+same run: states/s (wall clock and CPU time of the exploration, each in a fresh process; the
+medians of `PAIRS` interleaved rounds, and the ratio flat/object within each round: its
+median, min and max), bytes per state as
 the store accounts them (``sys.getsizeof`` of its structures), as tracemalloc sees the
 exploration's peak (everything allocated during it, the system's memo tables included), and
 as resident memory grows in a fresh process running one exploration.
@@ -100,6 +101,24 @@ def _timed(store: str) -> tuple[int, int, float, float, int]:
     return len(exp.graph), exp.transitions, wall, cpu, exp.graph.stored_bytes()
 
 
+_TIMED = """
+import sys
+from bench.checker import _timed
+print(*_timed(sys.argv[1]))
+"""
+
+
+def _timed_fresh(store: str) -> tuple[int, int, float, float, int]:
+    """`_timed` in a fresh process: in one process the figure depends on what ran before (the
+    flat store measured about 5% slower right after the hand BFS had freed its quarter of a
+    million tuples, a little faster before it; the object store moved less)."""
+    out = subprocess.run(
+        [sys.executable, "-c", _TIMED, store], capture_output=True, text=True, check=True
+    )
+    states, transitions, wall, cpu, size = out.stdout.split()
+    return int(states), int(transitions), float(wall), float(cpu), int(size)
+
+
 def _traced(store: str) -> float:
     """Peak bytes tracemalloc sees during one exploration, per state."""
     system, prop = _system(), _property()
@@ -155,7 +174,7 @@ def _reference() -> None:
         hand = hand_bfs(N)
         hands.append(hand / (time.perf_counter() - start))
         for store in STORES:
-            states, transitions, wall, cpu, size = _timed(store)
+            states, transitions, wall, cpu, size = _timed_fresh(store)
             assert states == hand == 12**N, (states, hand)
             runs[store].append((states / wall, states / cpu))
             stored[store] = size / states
