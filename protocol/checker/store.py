@@ -9,12 +9,13 @@ the same state ids:
   `bench.checker` (the key object, a dict entry, a boxed id, a list slot).
 * `FlatStore` keeps no object per state. Keys are laid end to end in one ``bytearray``; an
   open-addressing table of ``int32`` state ids (linear probing, at most half full) indexes
-  them by Python's own ``hash`` of the key, and a probe confirms a hit by comparing the stored
-  bytes (or the decoded key) with the key looked up, so a hash collision costs a probe, never
-  a wrong merge. Parents are an ``array("i")``. A `protocol.system.System` key is already a
-  packed ``bytes`` vector of fixed width (the COLLAPSE-style encoding of the system), so it is
-  stored as is: 46 bytes a state on the same model (32 of key, 4 of parent, 8 to 16 of
-  table; ``python -m bench checker`` measures both stores in one run).
+  them by `row_hash` of the key (records: by Python's ``hash``), and a probe confirms a hit
+  by comparing the stored bytes (or the decoded key) with the key looked up, so a hash
+  collision costs a probe, never a wrong merge. Parents are an ``array("i")``. A
+  `protocol.system.System` key is already a packed ``bytes`` vector of fixed width (the
+  COLLAPSE-style encoding of the system), so it is stored as is: 46 bytes a state on the
+  same model (32 of key, 4 of parent, 8 to 16 of table; ``python -m bench checker``
+  measures both stores in one run). The default store (`protocol.checker.bfs.STORE`).
 
 Which keys a `FlatStore` holds flat: ``bytes`` of the width of the first key when the first
 key is ``bytes`` (the System case; any other key, such as `protocol.checker.model.OVERFLOW`,
@@ -24,13 +25,14 @@ frozensets can pickle differently, ``1 == True``), so records are compared by de
 and testing ``==``: the dedup semantics are exactly those of a dict (hash, then equality).
 
 The batch look-up `FlatStore.find_many` probes the table for many keys at once with numpy,
-and `FlatStore.extend` places many new keys at once: the breadth-first search's safety fast
-path collects the next keys of a run of states, asks once, and adds the new ones in
-discovery order with the parents the one-at-a-time search gives them, so ids, parents and
-the order in which states are labelled are the same. One key at a time (`get`, `add`: the
-full path with edges, partial-order reduction, callers of ``graph.index``) probes in Python,
-several times the cost of a dict look-up; in a batch a look-up costs about what one in a dict
-does.
+and `FlatStore.extend` places many new keys at once; both hash the keys' bytes in numpy
+(`row_hash` is chosen so that numpy can: the key as a number modulo a prime, a dot product
+of 16-bit limbs), so a batch never makes the key objects' own ``hash``. The breadth-first
+search collects the next keys of a run of states (on the safety fast path, and on the full
+path with its edges), asks once, and adds the new ones in discovery order with the parents
+the one-at-a-time search gives them, so ids, parents, edges and the order in which states
+are labelled are the same. One key at a time (`get`, `add`: the reduction's proviso,
+callers of ``graph.index``) probes in Python, several times the cost of a dict look-up.
 """
 
 from __future__ import annotations
