@@ -297,6 +297,9 @@ class _Run:
         self.stores = [(p, self.labels[p.name]) for p in self.labelled]
         self.pending = list(self.safety)  # safety properties not yet decided
         self.terminal: list[int] = []
+        # With edges, how many fairness classes and probabilities are numbered after each
+        # state of the run being collected (a bounded run forgets those of states it drops).
+        self.numbered: list[tuple[int, int]] = []
 
     def label(self, i: int, key: Key | None = None) -> None:
         if key is None:
@@ -414,6 +417,8 @@ class _Run:
             done = min(end, new_parents[room - 1] + 1)
             kept = bisect_right(new_parents, done - 1)
             new_keys, new_parents = new_keys[:kept], new_parents[:kept]
+        if done < end and self.graph.keep_edges:  # classes numbered as far as the search went
+            self.graph.forget_numbers(*self.numbered[done - i - 1])
         first_id = j = store.extend(new_keys, new_parents)
         try:
             for j, key in enumerate(new_keys, first_id):
@@ -452,10 +457,13 @@ class _Run:
         pids: list[int] = []
         envs = bytearray()
         prob_id = graph.prob_id
+        self.numbered = []
         stuck: list[int] = []
         for s, key in enumerate(self.flat.keys_between(i, end), i):
             if not uniform and key == OVERFLOW:
                 mark(len(candidates))
+                if keep:
+                    self.numbered.append((len(graph.class_values), len(graph.prob_values)))
                 continue
             nexts = None if fast is None else fast(key)
             if nexts is None:  # every branch of every action, in order
@@ -476,6 +484,8 @@ class _Run:
                 stuck.append(s)
             add(map(canon, nexts) if sym else nexts)
             mark(len(candidates))
+            if keep:
+                self.numbered.append((len(graph.class_values), len(graph.prob_values)))
         return candidates, ends, (ordinals, classes, pids, envs), stuck
 
     def expand(self, i: int, canon: Callable[[Key], Key]) -> int:

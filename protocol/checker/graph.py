@@ -87,6 +87,16 @@ class StateGraph:
             self.prob_values.append(prob)
         return pid
 
+    def forget_numbers(self, classes: int, probs: int) -> None:
+        """Forget the fairness classes and probabilities numbered from ``classes`` and
+        ``probs`` on (numbered for states a bounded run then did not expand)."""
+        for cls in self.class_values[classes:]:
+            del self.classes[cls]
+        del self.class_values[classes:]
+        for prob in self.prob_values[probs:]:
+            del self.probs[prob]
+        del self.prob_values[probs:]
+
     def add_edges(self, targets: Sequence[int], edges: EdgeColumns, ends: Sequence[int]) -> None:
         """The edges of several states in a row, each state closed: edge ``c`` goes to
         ``targets[c]``, with action ordinal, class, probability number (`prob_id`) and

@@ -66,6 +66,7 @@ def summary(exp: Exploration) -> dict[str, Any]:
             list(graph.edge_class),
             list(graph.edge_prob),
         ),
+        "numbered": (list(graph.class_values), list(graph.prob_values)),
         "discoveries": {
             name: (d.status, d.detail, None if d.trace is None else list(d.trace.keys))
             for name, d in exp.discoveries.items()
