@@ -30,9 +30,14 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
+from bench.spin.loop_promela import READINGS, parse_topology, property_of, system_of
+from bench.spin.loop_promela import model as loop_model
+from bench.spin.loop_promela import promela as loop_promela
 from bench.spin.promela import VARIANTS, promela
 from protocol.checker import check
 from protocol.election import Election
@@ -42,7 +47,17 @@ from specs.election import election_properties
 from specs.election_variants import NoClashBit, WrongHopSize
 from specs.toys import ring
 
-__all__ = ["Run", "ensure_spin", "ours", "ours_model", "spin", "verdict_of_pan"]
+__all__ = [
+    "Run",
+    "ensure_spin",
+    "loop_instance",
+    "ours",
+    "ours_loop",
+    "ours_model",
+    "spin",
+    "spin_loop",
+    "verdict_of_pan",
+]
 
 ROUNDS = 3
 """The round cap of every model here (`Election`'s ``max_rounds``)."""
@@ -64,6 +79,8 @@ class Run:
     verdict: str
     build_seconds: float = 0.0
     """Not in ``seconds``: SPIN's ``spin -a`` and gcc; ours, the interpreter and imports."""
+    instance: str = ""
+    """The model's name where a size alone does not say it (loop detection)."""
 
 
 def ensure_spin(*, install: bool = True) -> str | None:
@@ -117,13 +134,20 @@ def _run_child(
     return out, wall, usage.ru_maxrss / 1024, finished
 
 
-def verdict_of_pan(output: str) -> str:
-    """``holds``, ``violated`` or ``incomplete: why`` from pan's report of a safety search."""
-    if "assertion violated (leaders<=1)" in output:
-        return "violated"
-    if "assertion violated" in output:
-        line = next(x for x in output.splitlines() if "assertion violated" in x)
-        return f"incomplete: {line.strip()}"  # a full channel: the capacity argument broke
+def verdict_of_pan(
+    output: str, *, mark: str = "(leaders<=1)", found: str = "violated", clean: str = "holds"
+) -> str:
+    """``clean``, ``found`` or ``incomplete: why`` from pan's report of a safety search.
+
+    ``found`` is the verdict when the property's assertion (its text contains ``mark``)
+    failed, ``clean`` when the search ended with no error: for an `always` property
+    ``violated`` and ``holds``; for a `sometimes` one asserted negated, ``witnessed`` and
+    ``violated``. Any other assertion (a full channel) makes the run incomplete."""
+    failed = [x for x in output.splitlines() if "assertion violated" in x]
+    if failed and mark in failed[0]:
+        return found
+    if failed:
+        return f"incomplete: {failed[0].strip()}"  # a full channel: the capacity argument broke
     for sign, why in (
         ("max search depth too small", "depth truncated"),
         ("reached -DMEMLIM bound", "memory cap"),
@@ -136,7 +160,7 @@ def verdict_of_pan(output: str) -> str:
         return "incomplete: no report"
     if int(match.group(1)) != 0 or "Search not completed" in output:
         return "incomplete: search not completed"
-    return "holds"
+    return clean
 
 
 def spin(
@@ -155,34 +179,88 @@ def spin(
     ``optimise`` is gcc's level: ``-O2`` for timing, ``-O0`` builds in a sixth of the time
     (for a test that only wants the verdict). ``reduce=False`` builds with ``-DNOREDUCE``:
     SPIN without its partial-order reduction."""
+    hash_bits = min(16 + 2 * (n - 2), 26)
+    text = promela(n, k, variant, rounds=ROUNDS)
+    pan = _pan(
+        text,
+        "election",
+        hash_bits=hash_bits,
+        depth=DEPTH,
+        seconds=seconds,
+        memory_mb=memory_mb,
+        workdir=workdir,
+        optimise=optimise,
+        reduce=reduce,
+    )
+    return pan.run(n, reduce, seconds, verdict_of_pan)
+
+
+@dataclass(frozen=True)
+class _PanRun:
+    """What one pan search printed, and how long and how large it ran."""
+
+    out: str
+    wall: float
+    peak: float
+    finished: bool
+    built: float
+
+    def run(
+        self,
+        n: int,
+        reduce: bool,
+        seconds: float,
+        verdict: Callable[[str], str],
+        instance: str = "",
+    ) -> Run:
+        """The `Run` row: states stored (or reached, if cut short), pan's memory, verdict."""
+        out = self.out
+        stored = re.search(r"(\d+) states, stored", out)
+        progress = re.findall(r"States=\s*([\d.e+]+)", out)  # a search cut short: how far
+        used = re.search(r"([\d.]+)\s+total actual memory usage", out)
+        peak = float(used.group(1)) if used else self.peak  # pan's own account, else the child's
+        return Run(
+            "SPIN 6.5.2",
+            "POR + COLLAPSE" if reduce else "COLLAPSE, no POR",
+            n,
+            int(stored.group(1)) if stored else int(float(progress[-1])) if progress else None,
+            self.wall,
+            peak,
+            verdict(out) if self.finished else f"incomplete: over {seconds:.0f} s",
+            self.built,
+            instance,
+        )
+
+
+def _pan(
+    text: str,
+    name: str,
+    *,
+    hash_bits: int,
+    depth: int,
+    seconds: float,
+    memory_mb: int,
+    workdir: Path | None,
+    optimise: str,
+    reduce: bool,
+    options: tuple[str, ...] = (),
+) -> _PanRun:
+    """Write ``text`` as ``name.pml``, build pan (``spin -a``, gcc ``-DCOLLAPSE -DSAFETY``) and
+    run its exhaustive search under the caps; ``options`` go to ``spin -a``."""
     with tempfile.TemporaryDirectory(prefix="rolltrack-spin-") as scratch:
         where = workdir or Path(scratch)
         where.mkdir(parents=True, exist_ok=True)
-        (where / "election.pml").write_text(promela(n, k, variant, rounds=ROUNDS))
+        (where / f"{name}.pml").write_text(text)
         start = time.perf_counter()
-        subprocess.run(["spin", "-a", "election.pml"], cwd=where, check=True, capture_output=True)
+        translate = ["spin", "-a", *options, f"{name}.pml"]
+        subprocess.run(translate, cwd=where, check=True, capture_output=True)
         build = ["gcc", optimise, "-DCOLLAPSE", "-DSAFETY", f"-DMEMLIM={memory_mb}"]
         build += [] if reduce else ["-DNOREDUCE"]
         subprocess.run([*build, "-o", "pan", "pan.c"], cwd=where, check=True, capture_output=True)
         built = time.perf_counter() - start
-        hash_bits = min(16 + 2 * (n - 2), 26)
-        search = ["./pan", "-E", "-n", f"-m{DEPTH}", f"-w{hash_bits}"]
+        search = ["./pan", "-E", "-n", f"-m{depth}", f"-w{hash_bits}"]
         out, wall, peak, finished = _run_child(search, cwd=where, seconds=seconds)
-    stored = re.search(r"(\d+) states, stored", out)
-    progress = re.findall(r"States=\s*([\d.e+]+)", out)  # a search cut short: how far it got
-    used = re.search(r"([\d.]+)\s+total actual memory usage", out)
-    peak = float(used.group(1)) if used else peak  # pan's own account, else the child's peak
-    verdict = verdict_of_pan(out) if finished else f"incomplete: over {seconds:.0f} s"
-    return Run(
-        "SPIN 6.5.2",
-        "POR + COLLAPSE" if reduce else "COLLAPSE, no POR",
-        n,
-        int(stored.group(1)) if stored else int(float(progress[-1])) if progress else None,
-        wall,
-        peak,
-        verdict,
-        built,
-    )
+    return _PanRun(out, wall, peak, finished, built)
 
 
 def ours_model(n: int, k: int, variant: str = "correct", *, interleaved: bool = False) -> System:
@@ -236,17 +314,138 @@ def ours(
     sym = "1" if symmetry else "0"
     command = [sys.executable, "-m", "bench.spin.run", "--child", str(n), str(k), variant]
     command += [sym, reduction, str(memory_mb)]
-    out, wall, peak, finished = _run_child(command, cwd=None, seconds=seconds)
     setting = ("rotations + " if symmetry else "") + reduction
+    return _ours_run(command, setting, n, seconds)
+
+
+def _ours_run(command: list[str], setting: str, n: int, seconds: float, instance: str = "") -> Run:
+    """Run one of our children (``--child``/``--child-loop``) and read its JSON report."""
+    out, wall, peak, finished = _run_child(command, cwd=None, seconds=seconds)
     lines = [x for x in out.splitlines() if x.startswith("{")]
     if not finished or not lines:
         why = f"over {seconds:.0f} s" if not finished else out.strip().splitlines()[-1:]
-        return Run("rolltrack", setting, n, None, wall, peak, f"incomplete: {why}")
+        return Run("rolltrack", setting, n, None, wall, peak, f"incomplete: {why}", 0, instance)
     report = json.loads(lines[-1])
     verdict = report["verdict"].rsplit(".", 1)[-1].lower()
     checked = float(report["seconds"])  # building the model and checking it
     peak = float(report["peak_mb"])
-    return Run("rolltrack", setting, n, report["states"], checked, peak, verdict, wall - checked)
+    states = report["states"]
+    return Run("rolltrack", setting, n, states, checked, peak, verdict, wall - checked, instance)
+
+
+# -- loop detection ------------------------------------------------------------------------------
+LOOP_DEPTH = 1_000_000
+"""pan's ``-m`` for loop detection: its depth counts the steps inside each atomic tick (every
+message aged is two), so the N = 6, D = 2 chain's search reaches ~70,000."""
+
+VERDICTS = {"no-false-loop": ("violated", "holds"), "declares-loop": ("witnessed", "violated")}
+"""Per twin property: our verdict when pan's assertion fails, and when the search is clean
+(`sometimes` is asserted negated: its failure is the witness)."""
+
+
+def loop_instance(topology: str, reading: str, delay: int, prop: str) -> str:
+    """How a loop-detection row names its model (``topology`` as given: ``chain:3``...)."""
+    return f"{topology} {reading} D={delay} {prop}"
+
+
+def spin_loop(
+    topology: str,
+    reading: str = "paper",
+    prop: str | None = "no-false-loop",
+    *,
+    delay: int = 1,
+    seconds: float = 300,
+    memory_mb: int = 4096,
+    workdir: Path | None = None,
+    optimise: str = "-O2",
+    reduce: bool = True,
+    mutation: str | None = None,
+    capacity: int | None = None,
+) -> Run:
+    """SPIN's exhaustive safety search on the loop twin (`bench.spin.loop_promela`) of our
+    ``loop`` model of ``topology`` (``ring:N``, ``chain:N`` or a topology text; no changes),
+    ``reading``, deadline ``delay``, asserting
+    ``prop`` (None: nothing, the whole state space). ``mutation`` builds a deliberately wrong
+    twin (`bench.spin.loop_promela.MUTATIONS`)."""
+    system = system_of(loop_model(parse_topology(topology), reading, delay=delay))
+    text = loop_promela(system, prop, capacity=capacity, mutation=mutation)
+    pan = _pan(
+        text,
+        "loop",
+        hash_bits=min(16 + 2 * (system.n - 2), 26),
+        depth=LOOP_DEPTH,
+        seconds=seconds,
+        memory_mb=memory_mb,
+        workdir=workdir,
+        optimise=optimise,
+        reduce=reduce,
+        # With no property nothing reads isInLoop, and spin would hide a variable that is only
+        # written from the state (-o2 keeps it): the whole state space is then ours.
+        options=("-o2",) if prop is None else (),
+    )
+    found, clean = VERDICTS.get(prop or "", ("violated", "holds"))
+
+    def verdict(out: str) -> str:
+        return verdict_of_pan(out, mark="flag[", found=found, clean=clean)
+
+    name = loop_instance(topology, reading, delay, prop or "none")
+    return pan.run(system.n, reduce, seconds, verdict, name)
+
+
+def _ours_loop_child(
+    topology: str, reading: str, delay: int, prop: str, *, symmetry: bool, reduction: str
+) -> None:
+    """In the child: check one loop property ("none": no property) and print a JSON report."""
+    start = time.perf_counter()
+    built = loop_model(parse_topology(topology), reading, delay=delay)
+    props = [] if prop == "none" else [property_of(built, prop)]
+    result = check(built.system, props, symmetry=symmetry, reduction=reduction)
+    seconds = time.perf_counter() - start
+    status = str(result.discoveries[props[0].name].status) if props else "complete"
+    report = {"states": result.states, "seconds": seconds, "verdict": status}
+    print(json.dumps({**report, "peak_mb": _own_peak_mb()}))
+
+
+def ours_loop(
+    topology: str,
+    reading: str = "paper",
+    prop: str | None = "no-false-loop",
+    *,
+    delay: int = 1,
+    symmetry: bool,
+    reduction: str = "por",
+    seconds: float = 300,
+    memory_mb: int = 4096,
+) -> Run:
+    """Our checker on the loop model the twin copies, in a child process under the same caps."""
+    command = [sys.executable, "-m", "bench.spin.run", "--child-loop", topology, reading]
+    command += [str(delay), prop or "none", "1" if symmetry else "0", reduction, str(memory_mb)]
+    setting = ("rotations + " if symmetry else "") + reduction
+    name = loop_instance(topology, reading, delay, prop or "none")
+    return _ours_run(command, setting, parse_topology(topology).modules, seconds, name)
+
+
+def _loop_table(opts: argparse.Namespace, caps: dict[str, Any]) -> None:
+    """The loop-detection rows: per size, shape and reading, SPIN then ours twice."""
+    print(
+        f"NOTALOOP loop detection, oracle types, no topology changes, D={opts.delay}, G and T "
+        f"at their smallest correct values; chains: no false loop, rings: a module declares a "
+        f"loop; caps {opts.seconds:.0f} s, {opts.memory} MB per run"
+    )
+    print("| tool | setting | model | states | seconds | setup s | peak MB | verdict | ours/SPIN |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for n in opts.sizes:
+        for shape in opts.shapes:
+            topology = f"{shape}:{n}"
+            prop = "declares-loop" if shape == "ring" else "no-false-loop"
+            for reading in opts.readings:
+                where = {"delay": opts.delay, **caps}
+                base = spin_loop(topology, reading, prop, **where)
+                print(_row(base, None), flush=True)
+                complete = not base.verdict.startswith("incomplete")
+                for symmetry in (False, True):
+                    run = ours_loop(topology, reading, prop, symmetry=symmetry, **where)
+                    print(_row(run, base if complete else None), flush=True)
 
 
 def _row(run: Run, base: Run | None) -> str:
@@ -255,7 +454,8 @@ def _row(run: Run, base: Run | None) -> str:
     ratio = f"{run.seconds / max(base.seconds, 1e-3):.2f}" if base is not None else ""
     built = f"{run.build_seconds:.1f}" if run.build_seconds else ""
     return (
-        f"| {run.tool} | {run.setting} | {run.n} | {states} | {run.seconds:.2f} | {built} "
+        f"| {run.tool} | {run.setting} | {run.instance or run.n} | {states} "
+        f"| {run.seconds:.2f} | {built} "
         f"| {run.memory_mb:,.0f} | {run.verdict} | {ratio} |"
     )
 
@@ -268,17 +468,34 @@ def main(argv: list[str] | None = None) -> int:
         resource.setrlimit(resource.RLIMIT_AS, (cap, cap))  # ours' memory cap
         _ours_child(int(n), int(k), variant, sym == "1", reduction)
         return 0
+    if args[:1] == ["--child-loop"]:
+        topology, reading, delay, prop, sym, reduction, memory_mb = args[1:8]
+        cap = int(memory_mb) * 1024 * 1024
+        resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
+        _ours_loop_child(
+            topology, reading, int(delay), prop, symmetry=sym == "1", reduction=reduction
+        )
+        return 0
     parser = argparse.ArgumentParser(prog="python -m bench.spin.run", description=__doc__)
-    parser.add_argument("--sizes", type=int, nargs="+", default=[3, 4, 5], metavar="N")
+    parser.add_argument("--model", default="election", choices=("election", "loop"))
+    parser.add_argument("--sizes", type=int, nargs="+", metavar="N", help="default 3 4 5 | 3..6")
     parser.add_argument("--ids", type=int, metavar="K", help="ids drawn from 1..K (default N)")
-    parser.add_argument("--variant", default="correct", choices=VARIANTS)
+    parser.add_argument("--variant", default="correct", choices=VARIANTS, help="election's")
+    parser.add_argument("--shapes", nargs="+", default=["chain", "ring"], choices=("chain", "ring"))
+    parser.add_argument("--readings", nargs="+", default=["paper", "fixed"], choices=READINGS)
+    parser.add_argument("--delay", type=int, default=2, metavar="D", help="loop's deadline")
     parser.add_argument("--seconds", type=float, default=300, help="wall cap per run")
     parser.add_argument("--memory", type=int, default=4096, metavar="MB", help="cap per run")
     opts = parser.parse_args(args)
     if ensure_spin() is None:
         print("spin: SPIN is not installed and cannot be (apt-get install -y spin): skipped")
         return 0
-    caps = {"seconds": opts.seconds, "memory_mb": opts.memory}
+    caps: dict[str, Any] = {"seconds": opts.seconds, "memory_mb": opts.memory}
+    if opts.model == "loop":
+        opts.sizes = opts.sizes or [3, 4, 5, 6]
+        _loop_table(opts, caps)
+        return 0
+    opts.sizes = opts.sizes or [3, 4, 5]
     print(
         f"Itai-Rodeh election, {opts.variant}, ids 1..{opts.ids or 'N'}, rounds capped at "
         f"{ROUNDS}, FIFO, property: at most one leader; caps {opts.seconds:.0f} s, "
