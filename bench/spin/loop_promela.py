@@ -15,10 +15,10 @@ its loop is one of our actions, as one ``atomic`` sequence --
 
 - *deliver on channel c*: take c's head and run the receiving module's `Receive` step
   (forwarding at most one hormone);
-- *tick*: enabled only while no message has waited ``D`` ticks; ages every message, then
-  ticks every module in order (``phase``, the FT&BK countdown, a BK module's emission with
-  its number drawn by a nondeterministic choice: our weighted outcomes), then asserts the
-  property.
+- *tick*: enabled only while no message has waited ``D`` ticks; ages every message and
+  advances every module's ``phase`` and FT&BK countdown (one ``d_step``: it is certain), then
+  lets each BK module whose phase is back at 0 emit, its number drawn by a nondeterministic
+  choice (our weighted outcomes), then asserts the property.
 
 Properties are those our checker states for this model: ``no false loop`` (`always`: the
 assertion fails where a module off every loop holds ``isInLoop``) and ``a module declares a
@@ -181,16 +181,20 @@ class _Twin:
         return [f"if {' '.join(options)} fi", *self.remember(m, "x"), *self.send(m, Port.BACK, "x")]
 
     def tick(self, m: int) -> list[str]:
-        """Module ``m``'s part of the global tick (`Hormone._tick`)."""
+        """The certain part of module ``m``'s tick (`Hormone._tick`): phase and countdown."""
         body = [f"phase[{m}] = (phase[{m}] + 1) % G"]
         if self.kinds[m] is ConnectionType.FT_BK:
             body += [
                 f"if :: left[{m}] > 0 -> left[{m}]-- :: else -> skip fi",
                 f"if :: left[{m}] == 0 -> flag[{m}] = 1 :: else -> skip fi",
             ]
-        elif self.kinds[m] is ConnectionType.BK:
-            body.append(f"if :: phase[{m}] == 0 -> {'; '.join(self.emit(m))} :: else -> skip fi")
         return body
+
+    def emission(self, m: int) -> list[str]:
+        """The rest of a BK module's tick: its emission when the phase is back at 0."""
+        if self.kinds[m] is not ConnectionType.BK:
+            return []
+        return [f"if :: phase[{m}] == 0 -> {'; '.join(self.emit(m))} :: else -> skip fi"]
 
 
 def _refuse(system: OracleSystem, prop: str | None, mutation: str | None) -> None:
@@ -288,8 +292,12 @@ def promela(
         ]
     lines += [
         f"  :: atomic {{ ({ready}) ->  /* tick: no message has waited D ticks */",
-        *(f"       age(c{ch});" for ch in present),
-        *(f"       {s};" for m in range(n) for s in twin.tick(m)),
+        "       d_step {  /* the certain part, one transition: ages, phases, countdowns */",
+        *(f"         age(c{ch});" for ch in present),
+        *(f"         {s};" for m in range(n) for s in twin.tick(m)),
+        "         skip",
+        "       };",
+        *(f"       {s};" for m in range(n) for s in twin.emission(m)),
         *(f"       {s};" for s in check),
         "       x = 0; a = 0; k = 0",
         "     }",

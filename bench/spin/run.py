@@ -1,4 +1,5 @@
-"""SPIN 6.5.2 and rolltrack on the same Itai–Rodeh election, in one run (issue 15).
+"""SPIN 6.5.2 and rolltrack on the same Itai–Rodeh election or loop detection, in one run
+(issue 15).
 
 ``python -m bench.spin.run [--sizes 3 4 5] [--ids K] [--variant V]`` (``make bench-spin``):
 installs SPIN from the distribution's packages if it is missing (``apt-get install -y spin``,
@@ -16,6 +17,11 @@ Seconds are pan's search and our model building plus check; ``setup s`` is what 
 cap, or a SPIN search that reports itself incomplete (depth truncated, ``Search not
 completed`` without an error), is printed as ``incomplete`` and is not a verdict. The ratio
 is our seconds over SPIN's at the same N, measured in the same run.
+
+``--model loop [--sizes 3 4 5 6] [--shapes chain ring] [--readings paper fixed] [--delay D]``:
+the same table for NOTALOOP loop detection (`bench.spin.loop_promela`'s twin of ``rolltrack
+check loop --topology T --changes 0``): on each chain "no false loop", on each rolling ring "a
+module declares a loop", both from our model's property list.
 """
 
 from __future__ import annotations
@@ -335,8 +341,8 @@ def _ours_run(command: list[str], setting: str, n: int, seconds: float, instance
 
 # -- loop detection ------------------------------------------------------------------------------
 LOOP_DEPTH = 1_000_000
-"""pan's ``-m`` for loop detection: its depth counts the steps inside each atomic tick (every
-message aged is two), so the N = 6, D = 2 chain's search reaches ~70,000."""
+"""pan's ``-m`` for loop detection: time only moves forward, so the depth-first path is long
+(the N = 6, D = 2 chain's search reaches 9,616, the N = 8 one 121,392: a tenth of this)."""
 
 VERDICTS = {"no-false-loop": ("violated", "holds"), "declares-loop": ("witnessed", "violated")}
 """Per twin property: our verdict when pan's assertion fails, and when the search is clean
@@ -372,7 +378,7 @@ def spin_loop(
     pan = _pan(
         text,
         "loop",
-        hash_bits=min(16 + 2 * (system.n - 2), 26),
+        hash_bits=min(16 + 2 * (system.n - 2), 24),  # 2^24 slots: beyond what n <= 8 stores
         depth=LOOP_DEPTH,
         seconds=seconds,
         memory_mb=memory_mb,
