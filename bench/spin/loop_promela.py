@@ -1,14 +1,14 @@
 """A Promela twin of the registered ``loop`` model (NOTALOOP, `protocol.hormone`) on a static
 topology, generated from our own model object so that both tools check the same parameters.
 
-``python -m bench.spin.loop_promela chain:3 [--protocol paper|fixed | --variant V]
-[--delay D] [--property P] [--capacity C]`` prints the model (``ring:N``, ``chain:N`` or a
-topology text such as ``"0.B-1.F 1.B-2.F"``). `model` builds ours exactly as ``rolltrack check
-loop --topology T --changes 0`` does (`specs.registry.build`), and `promela` reads everything
-from that `specs.loop.OracleSystem`: the links and channel numbering (its `Wiring`), the
-connection type the oracle tells each module (oriented in the fixed reading), the hormone's
-``G``, ``T``, ``R``, memory, fresh draws, forwarding port and reset rule, and the delivery
-deadline ``D``.
+``python -m bench.spin.loop_promela chain:3 [--protocol paper|fixed|VARIANT] [--delay D]
+[--numbers R] [--memory K] [--property P] [--capacity C] [--mutation M]`` prints the model
+(``ring:N``, ``chain:N`` or a topology text such as ``"0.B-1.F 1.B-2.F"``). `model` builds
+ours exactly as ``rolltrack check loop --topology T --changes 0`` does
+(`specs.registry.build`), and `promela` reads everything from that `specs.loop.OracleSystem`:
+the links and channel numbering (its `Wiring`), the connection type the oracle tells each
+module (oriented in the fixed reading), the hormone's ``G``, ``T``, ``R``, memory, fresh
+draws, forwarding port and reset rule, and the delivery deadline ``D``.
 
 One Promela process runs the whole system, as `protocol.system.System` does: each option of
 its loop is one of our actions, as one ``atomic`` sequence --
@@ -81,10 +81,13 @@ def parse_topology(text: str) -> Topology:
     return Topology.parse(text)
 
 
-def model(topology: Topology, reading: str = "paper", *, delay: int = 1) -> Built:
+def model(
+    topology: Topology, reading: str = "paper", *, delay: int = 1, numbers: int = 2, memory: int = 1
+) -> Built:
     """Our ``loop`` model of ``topology`` with no topology changes and its properties, as
     ``rolltrack check loop`` builds them: ``reading`` is ``paper``, ``fixed`` or a known-buggy
-    variant of the fixed reading (`READINGS`)."""
+    variant of the fixed reading (`READINGS`); ``numbers`` is ``R``, ``memory`` how many of
+    its last numbers a module remembers (``G`` and ``T`` follow, at their smallest)."""
     if reading not in READINGS:
         raise ValueError(f"unknown reading {reading!r} (have: {', '.join(READINGS)})")
     variant = None if reading in ("paper", "fixed") else reading
@@ -93,6 +96,8 @@ def model(topology: Topology, reading: str = "paper", *, delay: int = 1) -> Buil
         topology=str(topology),
         changes=0,
         delay=delay,
+        numbers=numbers,
+        memory=memory,
         protocol=None if variant else reading,
         variant=variant,
     )
@@ -313,11 +318,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("topology", help="ring:N, chain:N or a topology text")
     parser.add_argument("--protocol", default="paper", choices=READINGS, help="or a variant")
     parser.add_argument("--delay", type=int, default=1, metavar="D", help="deadline (default 1)")
+    parser.add_argument("--numbers", type=int, default=2, metavar="R", help="random range R")
+    parser.add_argument("--memory", type=int, default=1, metavar="K", help="numbers remembered")
     parser.add_argument("--property", default="no-false-loop", choices=tuple(PROPERTIES))
     parser.add_argument("--capacity", type=int, metavar="C", help="channel capacity (default N)")
     parser.add_argument("--mutation", choices=MUTATIONS, help="a deliberately wrong twin")
     args = parser.parse_args(argv)
-    system = system_of(model(parse_topology(args.topology), args.protocol, delay=args.delay))
+    built = model(
+        parse_topology(args.topology),
+        args.protocol,
+        delay=args.delay,
+        numbers=args.numbers,
+        memory=args.memory,
+    )
+    system = system_of(built)
     text = promela(system, args.property, capacity=args.capacity, mutation=args.mutation)
     sys.stdout.write(text)
     return 0

@@ -367,13 +367,19 @@ def spin_loop(
     reduce: bool = True,
     mutation: str | None = None,
     capacity: int | None = None,
+    numbers: int = 2,
+    memory: int = 1,
 ) -> Run:
     """SPIN's exhaustive safety search on the loop twin (`bench.spin.loop_promela`) of our
     ``loop`` model of ``topology`` (``ring:N``, ``chain:N`` or a topology text; no changes),
     ``reading``, deadline ``delay``, asserting
     ``prop`` (None: nothing, the whole state space). ``mutation`` builds a deliberately wrong
-    twin (`bench.spin.loop_promela.MUTATIONS`)."""
-    system = system_of(loop_model(parse_topology(topology), reading, delay=delay))
+    twin (`bench.spin.loop_promela.MUTATIONS`); ``numbers`` and ``memory`` are ``R`` and how
+    many numbers a module remembers."""
+    built = loop_model(
+        parse_topology(topology), reading, delay=delay, numbers=numbers, memory=memory
+    )
+    system = system_of(built)
     text = loop_promela(system, prop, capacity=capacity, mutation=mutation)
     pan = _pan(
         text,

@@ -138,17 +138,21 @@ def test_spin_and_rolltrack_agree_on_loop_detection(
 
 
 STATE_SPACES = [
-    ("chain:3", "paper", 2),
-    ("chain:4", "fixed", 1),
-    ("chain:4", "wrong-reset", 2),  # isInLoop is only written here: spin -o2 keeps it
-    ("ring:4", "paper", 1),
-    ("0.B-1.F 1.B-2.F 2.B-3.B", "paper", 1),  # a mis-oriented end: FT&BK for the paper only
-    ("0.B-1.F 1.B-2.B 2.F-0.F", "fixed", 2),  # a mis-oriented cycle
+    ("chain:3", "paper", 2, 2, 1),
+    ("chain:4", "fixed", 1, 2, 1),
+    ("chain:4", "wrong-reset", 2, 2, 1),  # isInLoop is only written here: spin -o2 keeps it
+    ("ring:4", "paper", 1, 2, 1),
+    ("0.B-1.F 1.B-2.F 2.B-3.B", "paper", 1, 2, 1),  # a mis-oriented end: FT&BK for the paper
+    ("0.B-1.F 1.B-2.B 2.F-0.F", "fixed", 2, 2, 1),  # a mis-oriented cycle
+    ("chain:4", "fixed", 1, 3, 2),  # R = 3, two numbers remembered: fresh among 3 - 2
+    ("chain:4", "paper", 2, 3, 2),
 ]
 
 
-@pytest.mark.parametrize(("topology", "reading", "delay"), STATE_SPACES)
-def test_the_loop_twin_has_our_state_space(topology: str, reading: str, delay: int) -> None:
+@pytest.mark.parametrize(("topology", "reading", "delay", "numbers", "memory"), STATE_SPACES)
+def test_the_loop_twin_has_our_state_space(
+    topology: str, reading: str, delay: int, numbers: int, memory: int
+) -> None:
     """With no property and no reduction, pan stores exactly our reachable states: one Promela
     state per `System` state (same atomic steps, same counters, same channel contents)."""
     theirs = spin_loop(
@@ -160,10 +164,14 @@ def test_the_loop_twin_has_our_state_space(topology: str, reading: str, delay: i
         memory_mb=512,
         optimise="-O0",
         reduce=False,
+        numbers=numbers,
+        memory=memory,
     )
     assert theirs.verdict == "holds", theirs  # no assertion failed (no channel filled)
-    ours = check(loop_model(parse_topology(topology), reading, delay=delay).system, [])
-    assert theirs.states == ours.states
+    built = loop_model(
+        parse_topology(topology), reading, delay=delay, numbers=numbers, memory=memory
+    )
+    assert theirs.states == check(built.system, []).states
 
 
 @pytest.mark.parametrize(
