@@ -35,6 +35,7 @@ bench: $(STAMP)
 
 bench-spin: $(STAMP)
 	$(PY) -m bench.spin.run
+	$(PY) -m bench.spin.run --model loop
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache

@@ -166,10 +166,10 @@ class _Twin:
         dst = self.wiring.dst[ch]
         m, kind = dst.module, self.kinds[dst.module]
         if kind is not ConnectionType.FT_BK:
-            return [f"flag[{m}] = 0  /* {kind}: dropped */"]
-        accept = [*self.remember(m, "x"), f"flag[{m}] = 0"]
+            return [f"isInLoop[{m}] = 0  /* {kind}: dropped */"]
+        accept = [*self.remember(m, "x"), f"isInLoop[{m}] = 0"]
         if self.h.reset is Reset.RECEIPT:
-            accept.append(f"left[{m}] = T")
+            accept.append(f"notInLoopTimeout[{m}] = T")
         accept += self.send(m, self.out_port(dst.port), "x")
         if self.h.numbers is None or self.mutation == "forward-repeats":
             return accept
@@ -190,8 +190,8 @@ class _Twin:
         body = [f"phase[{m}] = (phase[{m}] + 1) % G"]
         if self.kinds[m] is ConnectionType.FT_BK:
             body += [
-                f"if :: left[{m}] > 0 -> left[{m}]-- :: else -> skip fi",
-                f"if :: left[{m}] == 0 -> flag[{m}] = 1 :: else -> skip fi",
+                f"if :: notInLoopTimeout[{m}] > 0 -> notInLoopTimeout[{m}]-- :: else -> skip fi",
+                f"if :: notInLoopTimeout[{m}] == 0 -> isInLoop[{m}] = 1 :: else -> skip fi",
             ]
         return body
 
@@ -243,7 +243,7 @@ def promela(
         "no-false-loop": [m for m in range(n) if not truth.in_loop[m]],
         "declares-loop": list(range(n)),
     }.get(prop or "", [])
-    check = [f"assert(!({' || '.join(f'flag[{m}]' for m in flags)}))"] if flags else []
+    check = [f"assert(!({' || '.join(f'isInLoop[{m}]' for m in flags)}))"] if flags else []
     due = "D" if mutation != "late-deadline" else str(deadline + 1)  # a poll takes constants
     ready = " && ".join(f"!(c{ch}?[x, {due}])" for ch in present) or "true"
     memory = [f"byte sent[{n * twin.mem}] = {NONE};  /* last numbers sent, newest first */"]
@@ -270,9 +270,10 @@ def promela(
             f"/* {wiring.src[ch]} -> {wiring.dst[ch]} */"
             for ch in present
         ),
-        "bit flag[N];        /* isInLoop */",
-        "byte left[N] = T;   /* notInLoopTimeout */",
-        "byte phase[N];      /* ticks since start, modulo G */",
+        "/* per module, with the paper's names */",
+        "bit isInLoop[N];",
+        "byte notInLoopTimeout[N] = T;",
+        "byte phase[N];  /* ticks since start, modulo G */",
         *memory,
         "",
         "/* One tick later: every message one tick older (a full turn of the FIFO). */",

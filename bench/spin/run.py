@@ -18,10 +18,11 @@ cap, or a SPIN search that reports itself incomplete (depth truncated, ``Search 
 completed`` without an error), is printed as ``incomplete`` and is not a verdict. The ratio
 is our seconds over SPIN's at the same N, measured in the same run.
 
-``--model loop [--sizes 3 4 5 6] [--shapes chain ring] [--readings paper fixed] [--delay D]``:
-the same table for NOTALOOP loop detection (`bench.spin.loop_promela`'s twin of ``rolltrack
-check loop --topology T --changes 0``): on each chain "no false loop", on each rolling ring "a
-module declares a loop", both from our model's property list.
+``--model loop [--sizes 3 4 5 6] [--shapes chain ring] [--readings paper fixed] [--delay D]
+[--topologies T ...]``: the same table for NOTALOOP loop detection (`bench.spin.loop_promela`'s
+twin of ``rolltrack check loop --topology T --changes 0``): "no false loop" where a module is
+off every loop (chains), else "a module declares a loop" (rings), both from our model's
+property list (`loop_property`).
 """
 
 from __future__ import annotations
@@ -51,12 +52,14 @@ from protocol.network import Network, Startup
 from protocol.system import System
 from specs.election import election_properties
 from specs.election_variants import NoClashBit, WrongHopSize
+from specs.loop import truth_of
 from specs.toys import ring
 
 __all__ = [
     "Run",
     "ensure_spin",
     "loop_instance",
+    "loop_property",
     "ours",
     "ours_loop",
     "ours_model",
@@ -398,7 +401,7 @@ def spin_loop(
     found, clean = VERDICTS.get(prop or "", ("violated", "holds"))
 
     def verdict(out: str) -> str:
-        return verdict_of_pan(out, mark="flag[", found=found, clean=clean)
+        return verdict_of_pan(out, mark="isInLoop[", found=found, clean=clean)
 
     name = loop_instance(topology, reading, delay, prop or "none")
     return pan.run(system.n, reduce, seconds, verdict, name)
@@ -437,27 +440,33 @@ def ours_loop(
     return _ours_run(command, setting, parse_topology(topology).modules, seconds, name)
 
 
+def loop_property(topology: str) -> str:
+    """The property a loop row checks: "no false loop" where some module is off every loop
+    (a chain), else "a module declares a loop" (the first holds trivially there)."""
+    in_loop = truth_of(parse_topology(topology)).in_loop
+    return "declares-loop" if all(in_loop) else "no-false-loop"
+
+
 def _loop_table(opts: argparse.Namespace, caps: dict[str, Any]) -> None:
-    """The loop-detection rows: per size, shape and reading, SPIN then ours twice."""
+    """The loop-detection rows: per model and reading, SPIN then ours twice."""
     print(
         f"NOTALOOP loop detection, oracle types, no topology changes, D={opts.delay}, G and T "
-        f"at their smallest correct values; chains: no false loop, rings: a module declares a "
-        f"loop; caps {opts.seconds:.0f} s, {opts.memory} MB per run"
+        f"at their smallest correct values; no false loop, or where every module is on the "
+        f"loop, a module declares a loop; caps {opts.seconds:.0f} s, {opts.memory} MB per run"
     )
     print("| tool | setting | model | states | seconds | setup s | peak MB | verdict | ours/SPIN |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for n in opts.sizes:
-        for shape in opts.shapes:
-            topology = f"{shape}:{n}"
-            prop = "declares-loop" if shape == "ring" else "no-false-loop"
-            for reading in opts.readings:
-                where = {"delay": opts.delay, **caps}
-                base = spin_loop(topology, reading, prop, **where)
-                print(_row(base, None), flush=True)
-                complete = not base.verdict.startswith("incomplete")
-                for symmetry in (False, True):
-                    run = ours_loop(topology, reading, prop, symmetry=symmetry, **where)
-                    print(_row(run, base if complete else None), flush=True)
+    models = opts.topologies or [f"{s}:{n}" for n in opts.sizes for s in opts.shapes]
+    for topology in models:
+        prop = loop_property(topology)
+        for reading in opts.readings:
+            where = {"delay": opts.delay, **caps}
+            base = spin_loop(topology, reading, prop, **where)
+            print(_row(base, None), flush=True)
+            complete = not base.verdict.startswith("incomplete")
+            for symmetry in (False, True):
+                run = ours_loop(topology, reading, prop, symmetry=symmetry, **where)
+                print(_row(run, base if complete else None), flush=True)
 
 
 def _row(run: Run, base: Run | None) -> str:
@@ -495,6 +504,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--variant", default="correct", choices=VARIANTS, help="election's")
     parser.add_argument("--shapes", nargs="+", default=["chain", "ring"], choices=("chain", "ring"))
     parser.add_argument("--readings", nargs="+", default=["paper", "fixed"], choices=READINGS)
+    parser.add_argument(
+        "--topologies", nargs="+", metavar="T", help="loop: these instead (ring:N, chain:N, text)"
+    )
     parser.add_argument("--delay", type=int, default=2, metavar="D", help="loop's deadline")
     parser.add_argument("--seconds", type=float, default=300, help="wall cap per run")
     parser.add_argument("--memory", type=int, default=4096, metavar="MB", help="cap per run")

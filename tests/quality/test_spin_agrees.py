@@ -204,13 +204,15 @@ def test_the_loop_twin_is_generated_from_our_model() -> None:
     text = loop_promela(chain3, "no-false-loop")
     assert isinstance(chain3.automaton, Hormone)
     assert "#define D 2" in text and f"#define T {chain3.automaton.timeout}" in text
-    assert "assert(!(flag[0] || flag[1] || flag[2]))" in text  # all three are off the loop
+    assert (
+        "assert(!(isInLoop[0] || isInLoop[1] || isInLoop[2]))" in text
+    )  # all three are off the loop
     assert "if :: x = 0 :: x = 1 fi" in text  # the paper draws from all R numbers
     fixed = loop_promela(system_of(loop_model(parse_topology("chain:3"), "fixed")))
     assert ":: !(sent[0] == 0) -> x = 0" in fixed  # the fix draws a fresh number
     ring3 = system_of(loop_model(parse_topology("ring:3"), "paper"))
     assert "assert(" not in loop_promela(ring3, "no-false-loop").split("age(c0);")[-1]
-    assert "flag[0] || flag[1] || flag[2]" in loop_promela(ring3, "declares-loop")
+    assert "isInLoop[0] || isInLoop[1] || isInLoop[2]" in loop_promela(ring3, "declares-loop")
     changing = build("loop", LoopConfig(modules=3, changes=1)).system
     with pytest.raises(ValueError, match="topology changes"):
         loop_promela(changing)  # type: ignore[arg-type]
@@ -219,10 +221,16 @@ def test_the_loop_twin_is_generated_from_our_model() -> None:
 
 
 def test_pan_reports_of_the_loop_twin() -> None:
-    failed = "pan:1: assertion violated  !(((flag[0]||flag[1])||flag[2])) (at depth 128)"
-    assert verdict_of_pan(failed, mark="flag[") == "violated"
-    assert verdict_of_pan(failed, mark="flag[", found="witnessed", clean="violated") == "witnessed"
+    failed = (
+        "pan:1: assertion violated  !(((isInLoop[0]||isInLoop[1])||isInLoop[2])) (at depth 128)"
+    )
+    assert verdict_of_pan(failed, mark="isInLoop[") == "violated"
+    assert (
+        verdict_of_pan(failed, mark="isInLoop[", found="witnessed", clean="violated") == "witnessed"
+    )
     clean = "State-vector 64 byte, depth reached 277, errors: 0"
-    assert verdict_of_pan(clean, mark="flag[", found="witnessed", clean="violated") == "violated"
+    assert (
+        verdict_of_pan(clean, mark="isInLoop[", found="witnessed", clean="violated") == "violated"
+    )
     full = "pan:1: assertion violated !(nfull(c2)) (at depth 5)"
-    assert verdict_of_pan(full, mark="flag[").startswith("incomplete")
+    assert verdict_of_pan(full, mark="isInLoop[").startswith("incomplete")
