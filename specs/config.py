@@ -26,7 +26,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
+from protocol.checker.bfs import STORE
 from protocol.checker.properties import Property
+from protocol.checker.store import STORES
 from protocol.config import Config, ConfigError, dump_toml, option
 from protocol.network import Network, NetworkError
 from protocol.topology import Topology
@@ -104,6 +106,11 @@ class CheckConfig(Config):
         choices=("none", "por"),
     )
     safety_only: bool = option(False, "check only the always, sometimes and deadlock properties")
+    store: str = option(
+        STORE,
+        "where visited states are kept: flat (one byte array, ~46 B a state) or object (a dict)",
+        choices=STORES,
+    )
     properties: tuple[str, ...] | None = option(
         None,
         "check only the property NAME (repeatable; default: every property of the model)",

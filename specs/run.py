@@ -22,6 +22,7 @@ anywhere = false
 symmetry = false
 reduction = "none"
 safety_only = false
+store = "flat"
 >>> RunConfig.from_mapping({"model": "loop", "options": {"modules": "six"}})
 Traceback (most recent call last):
 ...
@@ -100,6 +101,7 @@ class RunConfig:
             built.properties,
             symmetry=limits.symmetry,
             reduction=limits.reduction,
+            store=limits.store,
             bounds=Bounds(
                 max_states=limits.max_states,
                 max_seconds=limits.max_seconds,

@@ -43,7 +43,7 @@ def test_a_saved_run_reruns_to_the_same_table(
             "changes": 1,
             "anywhere": False,
         },
-        "check": {"symmetry": True, "reduction": "none", "safety_only": False},
+        "check": {"symmetry": True, "reduction": "none", "safety_only": False, "store": "flat"},
     }
     code, again, _ = run(capsys, "check", "--config", str(saved))
     strip = [line.split("  ")[0] for line in first.splitlines()]
@@ -291,3 +291,20 @@ def test_a_config_file_that_is_no_file_or_too_big_is_refused_before_reading_it(
         where.write_text("# " + "a" * (1 << 20))
     code, _, err = run(capsys, "check", "--config", str(where))
     assert code == 2 and said in err and err.count("\n") == 1
+
+
+def test_the_store_is_part_of_the_check_and_both_give_the_same_table(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    tables = []
+    for store in ("flat", "object"):
+        code, out, _ = run(capsys, "check", "election", "-n", "3", "--store", store)
+        assert code == 0
+        tables.append([line for line in out.splitlines() if "states/s" not in line])
+    assert tables[0] == tables[1]
+    flat = RunConfig(model="election", check=CheckConfig(store="flat")).run()
+    objects = RunConfig(model="election", check=CheckConfig(store="object")).run()
+    assert (flat.states, flat.transitions) == (objects.states, objects.transitions)
+    assert flat.stored_bytes < objects.stored_bytes
+    with pytest.raises(ConfigError, match="store takes object, flat, got 'disk'"):
+        CheckConfig(store="disk")
