@@ -13,6 +13,7 @@ from kinematics.recovery_plan import committed_plan, committed_plans, mirror
 from kinematics.statics import Side
 from kinematics.superbot import KinematicsError
 from protocol.plan import load_plan
+from tests.kinematics.rebuilt import ROUNDING, differences, same_file, same_table
 
 ROOT = Path(__file__).resolve().parents[2]
 FOLDER = ROOT / "kinematics" / "plans"
@@ -41,13 +42,15 @@ def test_each_right_plan_is_the_mirror_of_its_left_plan(name: str) -> None:
 
 @pytest.mark.parametrize("name", ["table3-printed-left", "table3-printed-right"])
 def test_the_printed_files_are_rebuilt_exactly(name: str) -> None:
-    assert build(name).dumps() == (FOLDER / f"{name}.json").read_text()
+    assert same_file(build(name).dumps(), (FOLDER / f"{name}.json").read_text()) == []
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["table3-repaired-left", "planned-6-left"])
 def test_the_repaired_and_the_six_module_planned_tables_are_rebuilt_exactly(name: str) -> None:
-    assert build(name).table == committed_plan(name).table
+    rebuilt, committed = build(name), committed_plan(name)
+    assert same_table(rebuilt.table, committed.table) == []
+    assert same_file(rebuilt.dumps(), (FOLDER / f"{name}.json").read_text()) == []
 
 
 @pytest.mark.long
@@ -56,7 +59,7 @@ def test_the_planned_tables_for_8_10_and_12_modules_are_rebuilt_exactly(n: int) 
     """Re-derives ``planned-{n}-left`` (8: 20 s, 10: 30 s, 12: 35 s on one core) and its mirror."""
     for side in Side:
         name = f"planned-{n}-{side.value}"
-        assert build(name).dumps() == (FOLDER / f"{name}.json").read_text()
+        assert same_file(build(name).dumps(), (FOLDER / f"{name}.json").read_text()) == []
 
 
 def test_lookup_by_size_side_and_table() -> None:
@@ -68,3 +71,17 @@ def test_lookup_by_size_side_and_table() -> None:
         plan_name(6, Side.LEFT, "guessed")
     with pytest.raises(KinematicsError, match="no plan named"):
         build("planned-14-left")
+
+
+def test_rebuilt_means_the_same_counts_and_names_and_numbers_within_the_rounding() -> None:
+    """The comparison is not blind: a plan off by more than `ROUNDING`, a changed name or
+    a missing step is a difference; the last bits of a float are not."""
+    committed = {"name": "p", "passed": True, "steps": [[[27.75374932772979, 90.0]]]}
+    assert differences(committed, committed) == []
+    assert differences({**committed, "steps": [[[27.753749327729786, 90.0]]]}, committed) == []
+    moved = 27.75374932772979 + 10 * ROUNDING
+    off = {**committed, "steps": [[[moved, 90.0]]]}
+    assert differences(off, committed) == [f".steps[0][0][0]: {moved!r} != 27.75374932772979"]
+    assert differences({**committed, "name": "q"}, committed) == [".name: 'q' != 'p'"]
+    assert differences({**committed, "passed": 1}, committed) != []
+    assert differences({**committed, "steps": []}, committed) == [".steps: 0 items != 1"]

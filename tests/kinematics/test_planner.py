@@ -20,6 +20,7 @@ from kinematics.recovery_plan import committed_plan, table3_plan
 from kinematics.repair import motion_gap
 from kinematics.statics import Side
 from kinematics.superbot import KinematicsError
+from tests.kinematics.rebuilt import same_table
 
 SIZES = range(6, MAX_MODULES + 1, 2)
 
@@ -53,7 +54,7 @@ def test_for_six_modules_the_tilted_twist_is_table_3s_step_2_and_the_block_its_s
 def test_the_six_module_plan_passes_every_check_and_is_the_committed_one() -> None:
     planned = plan(6)
     assert planned.report.passed
-    assert planned.plan.table == committed_plan("planned-6-left").table
+    assert same_table(planned.plan.table, committed_plan("planned-6-left").table) == []
     assert planned.design.route == "tilted twist" and planned.design.tilt == 20
 
 
