@@ -4,9 +4,10 @@
 in ``DIR/results.csv`` (default ``out/sweeps/<file name>``) on a ``LocalCluster`` of K worker
 processes (default 2; 0 runs them one by one in this process, without Dask) or on the
 scheduler at ADDRESS. Progress on stderr; a summary on stdout. Exit 0 when every cell has an
-answer, 3 when some were stopped by their limits, 4 when some failed (the ``error`` column
-says why), 130 on Ctrl-C (the file keeps every finished cell; run again to resume). A bad
-sweep file is one line naming the field, exit 2, before any cell runs.
+answer, 3 when some were stopped by their limits (now, or in an earlier run under the same
+limits), 4 when some failed (the ``error`` column says why), 130 on Ctrl-C (the file keeps
+every finished cell; run again to resume). A bad sweep file is one line naming the field,
+exit 2, before any cell runs.
 
 ``sweep report OUT [--plot FILE]`` prints the study's table and draws its plot (default
 ``OUT/plot.png``). ``sweep studies`` lists the studies and their fields.
@@ -100,7 +101,8 @@ def _run(args: argparse.Namespace) -> int:
         raise
     print(
         f"{summary.cells} cells: {summary.finished} run now, {summary.skipped} done before; "
-        f"{summary.stopped} stopped by a limit, {summary.failed} failed; "
+        f"{summary.stopped} stopped by a limit{_before(summary.stopped_before)}, "
+        f"{summary.failed} failed; "
         f"{summary.wall:.1f} s ({summary.cell_seconds:.1f} s of cells) -> {out / 'results.csv'}"
     )
     if summary.lost:
@@ -113,7 +115,12 @@ def _run(args: argparse.Namespace) -> int:
         return EXIT_INTERNAL
     if summary.lost:
         return EXIT_STOPPED
-    return EXIT_STOPPED if summary.stopped else EXIT_OK
+    return EXIT_STOPPED if summary.stopped or summary.stopped_before else EXIT_OK
+
+
+def _before(count: int) -> str:
+    """The cells stopped in an earlier run under the same limits (not run again)."""
+    return f" (and {count} before, not run again under the same limits)" if count else ""
 
 
 def _report(args: argparse.Namespace) -> int:

@@ -51,6 +51,9 @@ class Summary:
     wall: float = 0.0
     cell_seconds: float = 0.0
     interrupted: bool = False
+    stopped_before: int = 0
+    """Skipped cells whose answer in the file is ``stopped`` (under these limits): the sweep
+    is not complete until a larger budget runs them."""
     lost: int = 0
     """Cells not run because the scheduler went away (not written: a re-run does them)."""
 
@@ -123,6 +126,10 @@ def run_sweep(
     every = list(cells) if cells is not None else sweep.cells()
     todo = [c for c in every if not store.done(c, limits)]
     summary = Summary(cells=len(every), skipped=len(every) - len(todo))
+    pending = {c.key for c in todo}
+    summary.stopped_before = sum(
+        store.status(c) == "stopped" for c in every if c.key not in pending
+    )
     progress = progress or Progress(summary, stream=stream)
     progress.summary = summary
     start = time.perf_counter()

@@ -184,6 +184,11 @@ class Store:
             row["status"] == "ok" or (row["status"] == "stopped" and row["limits"] == limits)
         )
 
+    def status(self, cell: Cell) -> str | None:
+        """The status of ``cell``'s latest row (None: not in the file)."""
+        row = self.rows.get(cell.key)
+        return None if row is None else str(row["status"])
+
     def append(self, cell: Cell, result: Mapping[str, Any]) -> dict[str, Any]:
         """Write one finished cell (flushed before returning); the row written."""
         row: dict[str, Any] = {"key": cell.key, **cell.config, **result}

@@ -28,9 +28,11 @@ def test_a_cell_over_its_cpu_budget_is_stopped_with_the_budget_named(
     assert row["limits"] == "max_seconds=120.0;max_memory=;max_cpu_seconds=0.2"
     assert 0.2 <= row["cpu_seconds"] < 10  # stopped at its budget, long before 30 s
     capsys.readouterr()
-    # the same limits: answered (nothing stopped now: exit 0); another CPU budget: run again
-    assert main(["sweep", "run", str(sweep), "--out", str(out), "--workers", "0"]) == 0
-    assert "0 run now, 1 done before" in capsys.readouterr().out
+    # the same limits: not run again, but still stopped (exit 3); another budget: run again
+    assert main(["sweep", "run", str(sweep), "--out", str(out), "--workers", "0"]) == 3
+    said = capsys.readouterr().out
+    assert "0 run now, 1 done before" in said
+    assert "0 stopped by a limit (and 1 before, not run again under the same limits)" in said
     sweep.write_text(SPIN + "[limits]\nmax_cpu_seconds = 0.1\nmax_seconds = 120\n")
     assert main(["sweep", "run", str(sweep), "--out", str(out), "--workers", "0"]) == 3
     assert "1 run now, 0 done before" in capsys.readouterr().out
