@@ -27,15 +27,24 @@ from __future__ import annotations
 
 import argparse
 import re
+import sys
 from collections.abc import Collection, Mapping
 from fractions import Fraction
 from pathlib import Path
 from typing import Any, TypeVar
 
 from protocol.commands.guard import OptionError
-from protocol.config import Config, ConfigError, Option, options_of
+from protocol.config import Config, ConfigError, Option, dump_toml, options_of
 
-__all__ = ["add_options", "config_from", "flag_error", "flag_of", "flagged"]
+__all__ = [
+    "add_config_files",
+    "add_options",
+    "config_from",
+    "flag_error",
+    "flag_of",
+    "flagged",
+    "save_config",
+]
 
 C = TypeVar("C", bound=Config)
 
@@ -121,3 +130,35 @@ def flagged(cls: type[Config], text: str) -> str:
             text = flag + text[len(name) :]
             break
     return re.sub(r"`(\w+)`", lambda m: flags.get(m[1], m[0]), text)
+
+
+def add_config_files(parser: argparse.ArgumentParser, what: str, metavar: str = "RUN.toml") -> None:
+    """``--config FILE`` (read ``what`` from a TOML or JSON file, flags typed beside it
+    winning) and ``--save-config FILE`` (write it once the command has run: `save_config`);
+    both absent from the namespace when not given."""
+    parser.add_argument(
+        "--config",
+        type=Path,
+        metavar=metavar,
+        default=argparse.SUPPRESS,
+        help=f"read {what} from a TOML or JSON file (typed flags win)",
+    )
+    parser.add_argument(
+        "--save-config",
+        type=Path,
+        metavar=metavar,
+        default=argparse.SUPPRESS,
+        help=f"write {what} to a file (once it has run)",
+    )
+
+
+def save_config(path: Path | None, record: Mapping[str, Any]) -> None:
+    """Write ``record`` as TOML to ``--save-config`` ``path`` (nothing when None); a file that
+    cannot be written is one line naming the flag."""
+    if path is None:
+        return
+    try:
+        path.write_text(dump_toml(record), encoding="utf-8")
+    except OSError as err:
+        raise OptionError(f"--save-config {path}: {err.strerror or err}") from None
+    print(f"configuration written to {path}", file=sys.stderr)

@@ -17,11 +17,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from protocol.commands.options import add_options
+from protocol.commands.options import add_config_files, add_options
 from sim.commands.scenario import (
     ProgramCommandError,
     add_fault,
-    add_files,
     add_outputs,
     add_program,
     check_display,
@@ -50,7 +49,7 @@ def add_program_scenario(
     add_options(p, cls)
     add_program(p)
     add_outputs(p)
-    add_files(p)
+    add_config_files(p, "the run")
     return p
 
 

@@ -19,14 +19,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 from collections.abc import Collection
 from pathlib import Path
 from typing import Any, TypeVar
 
 from protocol.commands.guard import check_outputs
-from protocol.commands.options import config_from
-from protocol.config import dump_toml, load_mapping, options_of
+from protocol.commands.options import config_from, save_config
+from protocol.config import load_mapping, options_of
 from sim.scenarios.configs import Outputs, SimConfig
 
 __all__ = [
@@ -34,7 +33,6 @@ __all__ = [
     "ProgramCommandError",
     "SimError",
     "add_fault",
-    "add_files",
     "add_on_off",
     "add_outputs",
     "add_program",
@@ -61,24 +59,6 @@ class ProgramCommandError(SimError):
 
 
 # -- flags ------------------------------------------------------------------------------------
-def add_files(p: argparse.ArgumentParser) -> None:
-    """``--config`` and ``--save-config``."""
-    p.add_argument(
-        "--config",
-        type=Path,
-        metavar="RUN.toml",
-        default=argparse.SUPPRESS,
-        help="read the run from a file, TOML or JSON (flags typed beside it win)",
-    )
-    p.add_argument(
-        "--save-config",
-        type=Path,
-        metavar="RUN.toml",
-        default=argparse.SUPPRESS,
-        help="write this run's configuration to a file (once it has run)",
-    )
-
-
 def add_outputs(p: argparse.ArgumentParser, *, plot: bool = True, gui: bool = True) -> None:
     """The files a program scenario writes, ``--gui`` and ``--format``."""
     p.add_argument("--record", type=Path, metavar="FILE", help="write a .gif or .mp4")
@@ -218,15 +198,8 @@ def check_files(args: argparse.Namespace, outputs: Any) -> None:
 def save_run(args: argparse.Namespace, config: SimConfig) -> None:
     """Write the run's configuration to ``--save-config`` (once the run has run: a refused
     run writes nothing)."""
-    path: Path | None = getattr(args, "save_config", None)
-    if path is None:
-        return
-    text = dump_toml({SCENARIO_KEY: args.scenario, **config.to_mapping()})
-    try:
-        path.write_text(text, encoding="utf-8")
-    except OSError as err:
-        raise SimError(f"--save-config {path}: {err.strerror or err}") from None
-    print(f"configuration written to {path}", file=sys.stderr)
+    record = {SCENARIO_KEY: args.scenario, **config.to_mapping()}
+    save_config(getattr(args, "save_config", None), record)
 
 
 def report(result: Any, fmt: str, config: SimConfig) -> None:

@@ -13,13 +13,12 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from protocol.commands.options import add_options
+from protocol.commands.options import add_config_files, add_options
 from protocol.config import ConfigError
 from sim.commands.program import register_program_scenarios
 from sim.commands.scenario import (
     ProgramCommandError,
     SimError,
-    add_files,
     check_display,
     check_files,
     load_run,
@@ -67,7 +66,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="open pybullet's window, the camera following the loop (needs a display)",
     )
     roll.add_argument("--format", choices=("text", "json"), default="text")
-    add_files(roll)
+    add_config_files(roll, "the run")
     roll.set_defaults(handler=_roll)
     register_program_scenarios(scenarios)  # recover, complete, faults (sim.commands.program)
     register_turn(scenarios)  # turn (sim.commands.turn)

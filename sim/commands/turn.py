@@ -14,9 +14,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from protocol.commands.options import add_options
+from protocol.commands.options import add_config_files, add_options
 from sim.commands.scenario import (
-    add_files,
     add_on_off,
     add_program,
     check_files,
@@ -57,7 +56,7 @@ def register_turn(scenarios: argparse._SubParsersAction[argparse.ArgumentParser]
     p.add_argument("--csv", type=Path, metavar="FILE", help="write the trajectory as CSV")
     p.add_argument("--summary", type=Path, metavar="FILE", help="write the JSON summary")
     p.add_argument("--format", choices=("text", "json"), default="text")
-    add_files(p)
+    add_config_files(p, "the run")
     p.set_defaults(handler=_turn)
 
 

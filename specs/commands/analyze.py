@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Any, cast
 
 from protocol.checker.markov import MarkovError
 from protocol.commands.guard import check_outputs
-from protocol.commands.options import config_from
+from protocol.commands.options import config_from, save_config
 from protocol.config import Config, ConfigError, option
 from protocol.network import NetworkError
 from specs.analysis_config import (
@@ -44,7 +44,7 @@ from specs.analysis_config import (
     RecoveryAnalysisConfig,
     RingSizeAnalysisConfig,
 )
-from specs.commands.studies import add_study, save_record, study_config
+from specs.commands.studies import add_study, study_config
 from specs.registry import MAX_STATES, SpecError
 
 if TYPE_CHECKING:
@@ -111,7 +111,7 @@ def _analyze(args: argparse.Namespace) -> int:
     result = analyse(config)
     data, lines = _RENDER[args.analysis](config, result)
     record = ANALYSES.record(config)
-    save_record(save, record)
+    save_config(save, record)
     if output.format == "json":
         json.dump({**data, "config": record}, sys.stdout, indent=2)
         print()

@@ -29,8 +29,14 @@ from typing import Any
 from protocol.checker import ReductionError, Result, SymmetryError, render_text
 from protocol.checker.msc import write_msc
 from protocol.commands.guard import OptionError, check_outputs
-from protocol.commands.options import add_options, config_from, flag_error
-from protocol.config import ConfigError, dump_toml, load_mapping
+from protocol.commands.options import (
+    add_config_files,
+    add_options,
+    config_from,
+    flag_error,
+    save_config,
+)
+from protocol.config import ConfigError, load_mapping
 from protocol.guard import Interrupted
 from protocol.network import NetworkError
 from protocol.plan import PlanError
@@ -60,7 +66,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="Exhaustively check a model: every schedule, every outcome. "
         "rolltrack check --config run.toml runs a saved run.",
     )
-    _file_options(p)
+    add_config_files(p, "the model, its options and the check")
     p.set_defaults(handler=_check, spec=None)
     models_sub = p.add_subparsers(dest="model", metavar="MODEL", parser_class=type(p))
     for spec in models().values():
@@ -71,25 +77,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "--trace", type=Path, metavar="OUT.svg", help="write the first violation as a chart"
         )
         m.add_argument("--format", choices=("text", "json"), default="text")
-        _file_options(m)
+        add_config_files(m, "the model, its options and the check")
         m.set_defaults(handler=_check, spec=spec)
-
-
-def _file_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--config",
-        type=Path,
-        metavar="RUN.toml",
-        default=argparse.SUPPRESS,
-        help="read the model, its options and the check from a file (typed flags win)",
-    )
-    p.add_argument(
-        "--save-config",
-        type=Path,
-        metavar="RUN.toml",
-        default=argparse.SUPPRESS,
-        help="write this run's configuration to a file (and check it)",
-    )
 
 
 INCOMPLETE = 3
@@ -140,7 +129,7 @@ def _check(args: argparse.Namespace) -> int:
         print(_table(args, built, stop.partial))
         print(f"interrupted: the table above is partial, exit {INTERRUPTED}", file=sys.stderr)
         return INTERRUPTED
-    _save(getattr(args, "save_config", None), run)
+    save_config(getattr(args, "save_config", None), run.to_mapping())  # only once it ran
     violated = result.violations
     if args.format == "json":
         print(json.dumps(_json(args, built, result), indent=2))
@@ -172,16 +161,6 @@ def _check(args: argparse.Namespace) -> int:
         )
         return INCOMPLETE
     return 0
-
-
-def _save(path: Path | None, run: RunConfig) -> None:
-    """Write the run's configuration (once the check has run: a refused run writes nothing)."""
-    if path is not None:
-        try:
-            path.write_text(dump_toml(run.to_mapping()))
-        except OSError as err:
-            raise SpecError(f"--save-config {path}: {err.strerror or err}") from None
-        print(f"configuration written to {path}", file=sys.stderr)
 
 
 def _table(args: argparse.Namespace, built: Built, r: Result) -> str:

@@ -25,9 +25,9 @@ from pathlib import Path
 from protocol.checker.export import ExportError, to_dot, to_drn, to_json, to_prism
 from protocol.checker.storm import StormError
 from protocol.commands.guard import check_outputs
-from protocol.commands.options import config_from
+from protocol.commands.options import config_from, save_config
 from protocol.config import Config, ConfigError, option
-from specs.commands.studies import add_study, save_record, study_config
+from specs.commands.studies import add_study, study_config
 from specs.export_config import EXPORTS, ExportConfig
 
 __all__ = ["INPUT_ERRORS", "Output", "register"]
@@ -112,7 +112,7 @@ def _export(args: argparse.Namespace) -> int:
         else:
             out.write_text(text)
             written = str(out)
-    save_record(save, EXPORTS.record(config))
+    save_config(save, EXPORTS.record(config))
     kind = "Markov chain" if model.is_dtmc else "MDP"
     say = sys.stderr if out is None and output.format != "prism" else sys.stdout
     print(

@@ -7,23 +7,22 @@ over the file's fields over the defaults, validated by the configuration itself,
 command refuses what the library refuses, worded with the flag (a bad value read from the
 file is named with the file and its field). A field that has no default must be given, by a
 flag or the file; without either it is refused as argparse refuses a required flag.
-`save_record` writes the study's record (`specs.study_config.Catalogue.record`) once it ran.
+`protocol.commands.options.save_config` writes the study's record
+(`specs.study_config.Catalogue.record`) once it ran.
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
 from protocol.commands.guard import OptionError
-from protocol.commands.options import add_options, flag_error, flag_of
-from protocol.config import Config, ConfigError, dump_toml, load_mapping, options_of
-from specs.registry import SpecError
+from protocol.commands.options import add_config_files, add_options, flag_error, flag_of
+from protocol.config import Config, ConfigError, load_mapping, options_of
 from specs.study_config import Catalogue, Limits
 
-__all__ = ["add_study", "required_fields", "save_record", "study_config"]
+__all__ = ["add_study", "required_fields", "study_config"]
 
 
 def add_study(parser: argparse.ArgumentParser, cls: type[Config], *outputs: type[Config]) -> None:
@@ -34,20 +33,7 @@ def add_study(parser: argparse.ArgumentParser, cls: type[Config], *outputs: type
     add_options(parser, cls, skip=set(cls.fields()) - shared)
     for output in outputs:
         add_options(parser, output)
-    parser.add_argument(
-        "--config",
-        type=Path,
-        metavar="FILE.toml",
-        default=argparse.SUPPRESS,
-        help="read this study's configuration from a TOML or JSON file (typed flags win)",
-    )
-    parser.add_argument(
-        "--save-config",
-        type=Path,
-        metavar="FILE.toml",
-        default=argparse.SUPPRESS,
-        help="write this study's configuration to a file (once it ran)",
-    )
+    add_config_files(parser, "this study's configuration", metavar="FILE.toml")
     parser.set_defaults(study_prog=parser.prog)
 
 
@@ -96,14 +82,3 @@ def _require(cls: type[Config], values: dict[str, Any], prog: str) -> None:
             missing.append("/".join([flag_of(field, meta), *([meta.short] if meta.short else [])]))
     if missing:
         raise OptionError(f"{prog}: the following arguments are required: {', '.join(missing)}")
-
-
-def save_record(path: Path | None, record: dict[str, Any]) -> None:
-    """Write ``record`` as TOML to ``path`` (if given: ``--save-config``)."""
-    if path is None:
-        return
-    try:
-        path.write_text(dump_toml(record))
-    except OSError as err:
-        raise SpecError(f"--save-config {path}: {err.strerror or err}") from None
-    print(f"configuration written to {path}", file=sys.stderr)
