@@ -284,7 +284,7 @@ class FlatStore:
             i = self._count
             self._odd_index[key] = i
             self._odd[i] = key
-            self.data += bytes(w)
+            self._put(bytes(w))
             self.parent.append(parent)
             self._count = i + 1
             self._grow_to(i + 1)
@@ -306,7 +306,7 @@ class FlatStore:
         count = first + len(keys)
         self._grow_to(count)
         blob = b"".join(keys)  # type: ignore[arg-type]
-        self.data += blob
+        self._put(blob)
         self.parent.extend(parents)
         hashes = self._hashes(keys, blob)
         table = np.frombuffer(self._table, dtype=np.int32)
@@ -321,9 +321,9 @@ class FlatStore:
             return
         w = self._width
         if w:
-            del self.data[count * w :]
+            self._cut(count * w)
         elif w == 0:
-            del self.data[self._offsets[count] :]
+            self._cut(self._offsets[count])
             del self._offsets[count + 1 :]
         del self.parent[count:]
         for i in [i for i in self._odd if i >= count]:
@@ -334,9 +334,9 @@ class FlatStore:
     def _append(self, key: Key, parent: int, slot: int) -> int:
         i = self._count
         if self._width:
-            self.data += cast(bytes, key)
+            self._put(cast(bytes, key))
         else:
-            self.data += pickle.dumps(key, protocol=5)
+            self._put(pickle.dumps(key, protocol=5))
             self._offsets.append(len(self.data))
         self._table[slot] = i
         self.parent.append(parent)
@@ -344,6 +344,23 @@ class FlatStore:
         if 2 * self._count > self._slots:
             self._grow_to(self._count)
         return i
+
+    def _put(self, blob: bytes) -> None:
+        """Append ``blob`` to the keys' bytes. A buffer view of them (`find_many`'s) can
+        outlive its call -- a sampling profiler holding the frame, as Dask's workers run one --
+        and a bytearray with a view cannot be resized: then the bytes move to a new array and
+        the view keeps the old one."""
+        try:
+            self.data += blob
+        except BufferError:
+            self.data = self.data + blob
+
+    def _cut(self, size: int) -> None:
+        """Keep the first ``size`` bytes of the keys (as `_put`, past a view of them)."""
+        try:
+            del self.data[size:]
+        except BufferError:
+            self.data = self.data[:size]
 
     def _grow_to(self, count: int) -> None:
         """Make room in the table for ``count`` states (at most half full)."""

@@ -260,6 +260,35 @@ def test_the_table_grows_and_truncates() -> None:
     assert store.key(2500) == keys[4000] and store.key(-1) == keys[4000]
 
 
+@pytest.mark.parametrize("width", [3, 0], ids=["flat keys", "records"])
+def test_a_view_of_the_keys_that_outlives_its_call_blocks_no_resize(width: int) -> None:
+    """A buffer view of the store's bytes that lingers (a sampling profiler holding
+    `find_many`'s frame, as Dask's workers run one) made the next append or truncation fail
+    with ``BufferError: Existing exports of data`` (one cell of the AC sweep); each resize
+    now moves the bytes to a new array instead, and the store stays right."""
+    import numpy as np
+
+    store = FlatStore()
+    keys: list[Any] = (
+        [i.to_bytes(3, "little") for i in range(600)] if width else [(i, "r") for i in range(600)]
+    )
+    store.extend(keys[:100], [0] * 100)
+    views = [np.frombuffer(store.data, dtype=np.uint8)]  # as find_many's, kept alive
+    store.add(keys[100], 1)  # one at a time
+    views.append(np.frombuffer(store.data, dtype=np.uint8))
+    store.extend(keys[101:500], [2] * 399)  # a batch
+    views.append(np.frombuffer(store.data, dtype=np.uint8))
+    store.truncate(300)
+    views.append(np.frombuffer(store.data, dtype=np.uint8))
+    store.extend(keys[300:600], [3] * 300)
+    assert [store.get(k) for k in keys] == list(range(600))
+    assert [store.key(i) for i in (0, 100, 299, 300, 599)] == [
+        keys[i] for i in (0, 100, 299, 300, 599)
+    ]
+    assert list(store.find_many(keys[290:310])) == list(range(290, 310))
+    assert len(views[0]) < len(views[2])  # the views still see the bytes they were made of
+
+
 # -- records -----------------------------------------------------------------------------------
 class Colour(enum.Enum):
     RED = 1
