@@ -151,13 +151,14 @@ class RingSizeAnalysisConfig(Limits):
             )
         if self.sample > MAX_RUNS:
             raise ConfigError(
-                f"sample takes at most {MAX_RUNS:,} runs (10 modules run about 60 a second: "
-                f"that is hours), got {self.sample:,}"
+                f"at most {MAX_RUNS:,} runs may be sampled (`sample`; 10 modules run about 60 "
+                f"a second: that is hours), got {self.sample:,}"
             )
         if self.modules > MAX_MODULES or self.ids > MAX_IDS:
             raise ConfigError(
-                f"sample takes up to {MAX_MODULES} modules and {MAX_IDS} ids (every draw lists "
-                f"its ids; a run takes about N^3 steps), got {self.modules} and {self.ids}"
+                f"sampled runs (`sample`) take rings of up to {MAX_MODULES} modules and "
+                f"{MAX_IDS} ids (every draw lists its ids; a run takes about N^3 steps), got "
+                f"{self.modules} and {self.ids}"
             )
 
 

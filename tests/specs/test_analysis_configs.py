@@ -161,9 +161,9 @@ REFUSED: list[tuple[type[Config], dict[str, Any], str, list[str], str]] = [
     (
         RingSizeAnalysisConfig,
         {"modules": 4, "ids": 2, "sample": 10**7},
-        "sample takes at most 1,000,000 runs",
+        "at most 1,000,000 runs may be sampled (`sample`;",
         ["analyze", "ringsize", "-n", "4", "--ids", "2", "--sample", "10000000"],
-        "--sample takes at most 1,000,000 runs",
+        "at most 1,000,000 runs may be sampled (--sample;",
     ),
     (
         ComposeAnalysisConfig,

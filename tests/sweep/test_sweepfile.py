@@ -70,7 +70,7 @@ MALFORMED = [
     ('study = "recover"\n[grid]\nmodules = -2\nleader = "all"\n', "the grid has no cells"),
     (
         'study = "ringsize-sampling"\n[grid]\nmodules = 6\nids = 2\nruns = 2000000\n',
-        "runs takes at most 1,000,000 runs",
+        "at most 1,000,000 runs may be sampled (`runs`;",
     ),
     ('study = "ringsize-sampling"\n[grid]\nmodules = 6\nids = 2\n', "no value for runs"),
     (
