@@ -31,8 +31,8 @@ CELLS = parse(
     'study = "loop-verdicts"\n[grid]\nmodules = 5\ndelay = 1\nreading = "all"\n'
     'configuration = "all"\n'
 )
-EMPTY = parse('study = "calibrate"\n[grid]\nseconds = 0\nindex = "0..199"\n')
-FIXED = parse('study = "calibrate"\n[grid]\nseconds = 0.4\nindex = "0..39"\n')
+EMPTY = parse('study = "calibrate"\n[grid]\nbusy = 0\nindex = "0..199"\n')
+FIXED = parse('study = "calibrate"\n[grid]\nbusy = 0.4\nindex = "0..39"\n')
 """40 cells that each spin for 0.4 s of wall time, however much CPU they get: the speed-up the
 scheduler gives when the cores are free, on a machine where they are not."""
 

@@ -18,7 +18,7 @@ their fields are those functions' parameters, with the CLI's ranges:
   (its ``sample`` is the sweep's ``runs``);
 - ``recover`` (a sim scenario): `sim.scenarios.recover.run` of a
   `sim.scenarios.configs.RecoverConfig`, as `sim.scenarios.sweep` grids it;
-- ``calibrate``: spins a core for ``seconds`` (the scheduler's overhead; failure injection).
+- ``calibrate``: spins a core for ``busy`` seconds (the scheduler's overhead; failure injection).
 
 Heavy modules are imported inside the runs, on the worker (the configurations load without
 them).
@@ -104,7 +104,7 @@ def _timeout(c: Mapping[str, Any]) -> Figures:
 
     row = smallest_timeout(c["modules"], c["delay"], c["period"])
     figures = {
-        "period": row.period,
+        "used_period": row.period,
         "found": row.found,
         "formula": row.formula,
         "matches": row.found == row.formula,
@@ -215,7 +215,7 @@ def _calibrate(c: Mapping[str, Any]) -> Figures:
         raise RuntimeError(f"calibrate cell {c['index']} fails as asked")
     start = time.perf_counter()
     spins = 0
-    while time.perf_counter() - start < c["seconds"]:
+    while time.perf_counter() - start < c["busy"]:
         spins += 1
         if spins % 1000 == 0:
             checkpoint(spins, unit="spins")
@@ -267,7 +267,7 @@ STUDIES: dict[str, Study] = {
                     default=None,
                 ),
             ),
-            ("period", "found", "formula", "matches", "configurations"),
+            ("used_period", "found", "formula", "matches", "configurations"),
             _timeout,
             "heatmap",
             imports=("specs.loop_sweeps",),
@@ -379,7 +379,7 @@ STUDIES: dict[str, Study] = {
             "calibration",
             "spin one core for some seconds: the scheduler's overhead per cell",
             (
-                Field("seconds", "float", "busy seconds per cell", low=0, high=600),
+                Field("busy", "float", "busy seconds per cell", low=0, high=600),
                 Field("index", "int", "a cell number", low=0, high=1_000_000),
                 Field("fail", "bool", "raise instead (a failing cell)", default=False),
             ),

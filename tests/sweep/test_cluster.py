@@ -38,7 +38,7 @@ def _answers(out: Path) -> dict[str, tuple[Any, ...]]:
 
 
 def calibrate(cells: int, seconds: float) -> str:
-    return f'study = "calibrate"\n[grid]\nseconds = {seconds}\nindex = "0..{cells - 1}"\n'
+    return f'study = "calibrate"\n[grid]\nbusy = {seconds}\nindex = "0..{cells - 1}"\n'
 
 
 def test_a_small_sweep_on_two_workers_gives_the_serial_answers(client: Any, tmp_path: Path) -> None:
@@ -112,7 +112,7 @@ def test_resuming_skips_the_cells_already_done(client: Any, tmp_path: Path) -> N
 
 def test_a_failing_cell_is_recorded_and_run_again_on_resume(client: Any, tmp_path: Path) -> None:
     sweep = parse(
-        'study = "calibrate"\n[grid]\nseconds = 0\nindex = [1, 2]\nfail = [false, true]\n'
+        'study = "calibrate"\n[grid]\nbusy = 0\nindex = [1, 2]\nfail = [false, true]\n'
     )
     summary = run_sweep(sweep, tmp_path / "out", client=client)
     assert (summary.ok, summary.failed) == (2, 2)

@@ -11,7 +11,7 @@ from sweep.store import read_rows
 from sweep.sweepfile import parse
 from sweep.worker import run_cell
 
-SPIN = 'study = "calibrate"\n[grid]\nseconds = 30\nindex = 0\n'
+SPIN = 'study = "calibrate"\n[grid]\nbusy = 30\nindex = 0\n'
 """A cell that keeps one core busy for 30 s, unless a limit stops it first."""
 
 
@@ -46,6 +46,6 @@ def test_limits_without_a_cpu_budget_are_recorded_as_before() -> None:
 
 def test_run_cell_stops_on_cpu_not_on_a_wall_budget_it_is_within() -> None:
     row = run_cell(
-        "calibrate", {"seconds": 30, "index": 3, "fail": False}, 120, None, max_cpu_seconds=0.1
+        "calibrate", {"busy": 30, "index": 3, "fail": False}, 120, None, max_cpu_seconds=0.1
     )
     assert row["status"] == "stopped" and "CPU time budget" in row["error"]

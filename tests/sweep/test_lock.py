@@ -18,7 +18,7 @@ from sweep.runner import run_sweep
 from sweep.store import RESULTS, read_rows
 from sweep.sweepfile import parse
 
-TWO_CELLS = 'study = "calibrate"\n[grid]\nseconds = 0\nindex = "0..1"\n'
+TWO_CELLS = 'study = "calibrate"\n[grid]\nbusy = 0\nindex = "0..1"\n'
 
 ROOT = Path(__file__).resolve().parents[2]
 

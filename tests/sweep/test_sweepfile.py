@@ -132,7 +132,7 @@ def test_an_output_folder_of_another_study_is_refused(tmp_path: Path) -> None:
     from sweep.store import Store
 
     Store.open(tmp_path / "out", parse(GOOD)).close()
-    other = parse('study = "calibrate"\n[grid]\nseconds = 0\nindex = 1\n')
+    other = parse('study = "calibrate"\n[grid]\nbusy = 0\nindex = 1\n')
     with pytest.raises(SweepError, match="holds a sweep of study timeout-table"):
         Store.open(tmp_path / "out", other)
 
