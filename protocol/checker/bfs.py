@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from protocol.checker.frontier import CHUNK as FRONTIER_CHUNK
+from protocol.checker.frontier import CORES, CoreError, Frontier, refusal
 from protocol.checker.graph import EdgeColumns, StateGraph
 from protocol.checker.model import OVERFLOW, Key, Model, Successors
 from protocol.checker.por import PartialOrder
@@ -37,6 +39,10 @@ STORE = "flat"
 CHUNK = 2048
 """States expanded together with the flat store (aligned runs of the BFS queue, never across
 a level): their next keys are looked up in one batch."""
+
+CORE = "auto"
+"""The core `explore` uses unless told (`protocol.checker.frontier.CORES`): ``auto`` takes
+the numpy core (`protocol.checker.frontier`) where it applies, else the Python one."""
 
 
 @dataclass(frozen=True)
@@ -82,6 +88,8 @@ class Exploration:
     labels: dict[str, bytearray] = field(default_factory=dict)
     terminal: list[int] = field(default_factory=list)
     reduction: PartialOrder | None = None
+    core: str = "python"
+    """The core that expanded the states: ``python`` or ``numpy``."""
 
 
 @dataclass
@@ -155,6 +163,7 @@ def explore(
     reduction: PartialOrder | None = None,
     fast: bool = True,
     store: str | None = None,
+    core: str | None = None,
 ) -> Exploration:
     """Breadth-first search of ``model``; safety properties are decided on the way.
 
@@ -173,6 +182,13 @@ def explore(
     their next keys up in one batch, and a ``max_states`` bound still stops before the same
     state.
 
+    ``core`` (default `CORE`; `protocol.checker.frontier.CORES`) says how runs are expanded:
+    ``python`` a state at a time, ``numpy`` a run at once as arrays
+    (`protocol.checker.frontier`: plain `System` models on the safety fast path with the flat
+    store; anything else is refused with a `protocol.checker.frontier.CoreError` naming the
+    field), ``auto`` numpy where it applies. Both give the same ids, parents, labels,
+    transitions, depth and discoveries (`Exploration.core` says which ran).
+
     A bound (``bounds``, or a budget of the `protocol.guard.Guard` in force) stops the search
     with an incomplete exploration; Ctrl-C raises `protocol.guard.Interrupted` carrying it.
     """
@@ -180,7 +196,17 @@ def explore(
     keep_edges = any(p.kind.liveness for p in props) if edges is None else edges
     graph = StateGraph(edges=keep_edges, store=STORE if store is None else store)
     canon: Callable[[Key], Key] = symmetry.canonical if symmetry else (lambda k: k)
-    run = _Run(model, props, graph, symmetry, reduction, fast=fast)
+    run = _Run(
+        model,
+        props,
+        graph,
+        symmetry,
+        reduction,
+        fast=fast,
+        numpy_core=_numpy_core(
+            model, core, graph=graph, symmetry=symmetry, reduction=reduction, fast=fast
+        ),
+    )
     start = time.perf_counter()
     for p, key in model.initial():
         i, new = graph.add(canon(key), -1)
@@ -211,7 +237,7 @@ def explore(
                 stopped = "max_seconds"
                 break
             if run.batched:
-                end = min(level_end, (i // CHUNK + 1) * CHUNK)
+                end = min(level_end, (i // run.chunk + 1) * run.chunk)
                 done, count = run.expand_run(i, end, canon, bounds.max_states)
             else:
                 end = done = i + 1
@@ -243,10 +269,40 @@ def explore(
         labels=run.labels,
         terminal=run.terminal,
         reduction=reduction,
+        core="numpy" if run.frontier is not None else "python",
     )
     if stopped == "interrupted":
         raise Interrupted(exploration)
     return exploration
+
+
+def _numpy_core(
+    model: Model,
+    core: str | None,
+    *,
+    graph: StateGraph,
+    symmetry: Symmetry | None,
+    reduction: PartialOrder | None,
+    fast: bool,
+) -> bool:
+    """Whether the numpy core expands this exploration (``core`` None: `CORE`); `CoreError`
+    when ``core`` is ``numpy`` and it cannot, or ``core`` is no core."""
+    name = CORE if core is None else core
+    if name not in CORES:
+        raise CoreError(f"`core` must be one of {', '.join(CORES)}, got {name!r}")
+    if name == "python":
+        return False
+    why = refusal(
+        model,
+        store=graph.store.name,
+        symmetry=symmetry is not None,
+        reduction=reduction is not None,
+        edges=graph.keep_edges,
+        fast=fast,
+    )
+    if why is not None and name == "numpy":
+        raise CoreError(why)
+    return why is None
 
 
 def _poll(
@@ -273,6 +329,7 @@ class _Run:
         reduction: PartialOrder | None = None,
         *,
         fast: bool = True,
+        numpy_core: bool = False,
     ) -> None:
         self.model, self.props, self.graph, self.symmetry = model, props, graph, symmetry
         self.por = reduction
@@ -288,6 +345,7 @@ class _Run:
         # The flat store expands runs of states and looks their next keys up in a batch,
         # except through a reduction (its proviso asks for ids one key at a time).
         self.batched = self.flat is not None and reduction is None
+        self.chunk = CHUNK
         self.discoveries: dict[str, Discovery] = {}
         self.labels = {
             p.name: bytearray() for p in props if p.kind.liveness or p.kind is Kind.DEADLOCK
@@ -300,6 +358,11 @@ class _Run:
         # With edges, how many fairness classes and probabilities are numbered after each
         # state of the run being collected (a bounded run forgets those of states it drops).
         self.numbered: list[tuple[int, int]] = []
+        # The numpy core (`protocol.checker.frontier`) expands runs as arrays.
+        self.frontier: Frontier | None = None
+        if numpy_core and self.flat is not None:
+            self.frontier = Frontier(model, self.flat, self.label, self.terminal)
+            self.chunk = FRONTIER_CHUNK
 
     def label(self, i: int, key: Key | None = None) -> None:
         if key is None:
@@ -393,6 +456,13 @@ class _Run:
         unless stopped) and the transitions counted.
         """
         assert self.flat is not None
+        if self.frontier is not None and self.flat.width == self.frontier.width:
+            try:
+                return self.frontier.expand_run(i, end, max_states)
+            except KeyboardInterrupt:
+                for label in self.labels.values():
+                    del label[len(self.flat) :]
+                raise
         store = self.flat
         candidates, ends, edges, stuck = self._collect(i, end, canon)
         found = store.find_many(candidates)

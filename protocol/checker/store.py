@@ -315,6 +315,33 @@ class FlatStore:
         self._count = count
         return first
 
+    def extend_rows(self, rows: npt.NDArray[np.uint8], parents: Sequence[int]) -> int:
+        """`extend` for flat keys given as the rows of an ``n`` by width ``uint8`` array
+        (C-contiguous), distinct and absent; the id of the first."""
+        if self._width != rows.shape[1]:
+            raise ValueError(f"rows of {rows.shape[1]} bytes in a store of width {self._width}")
+        if self._weights is None or rows.shape[0] < 16:
+            first = self._count
+            for row, parent in zip(rows, parents, strict=True):
+                self.add(row.tobytes(), parent)
+            return first
+        first = self._count
+        count = first + rows.shape[0]
+        self._grow_to(count)
+        self._put(rows.tobytes())
+        self.parent.extend(parents)
+        hashes = _row_hashes(rows, self._weights)
+        table = np.frombuffer(self._table, dtype=np.int32)
+        _place(table, hashes & self._mask, np.arange(first, count, dtype=np.int64), self._mask)
+        del table
+        self._count = count
+        return first
+
+    @property
+    def width(self) -> int | None:
+        """The width of the flat keys (None before the first key, 0 for records)."""
+        return self._width
+
     def truncate(self, count: int) -> None:
         """Forget every state from ``count`` on (an interrupted batch keeps what it labelled)."""
         if count >= self._count:
@@ -413,8 +440,27 @@ class FlatStore:
             return out
         n = len(keys)
         blob = b"".join(keys)  # type: ignore[arg-type]
-        hashes = self._hashes(keys, blob)
-        query = _words(np.frombuffer(blob, dtype=np.uint8).reshape(n, w))
+        return self._find(
+            np.frombuffer(blob, dtype=np.uint8).reshape(n, w), self._hashes(keys, blob)
+        )
+
+    def find_rows(self, rows: npt.NDArray[np.uint8]) -> npt.NDArray[np.int64]:
+        """`find_many` for flat keys given as the rows of an ``n`` by width ``uint8`` array
+        (C-contiguous): no key object is made (the numpy core, `protocol.checker.frontier`).
+        The store must hold flat keys of that width (`width`)."""
+        if self._width != rows.shape[1]:
+            raise ValueError(f"rows of {rows.shape[1]} bytes in a store of width {self._width}")
+        if self._weights is None or rows.shape[0] < 16:
+            return self.find_many([r.tobytes() for r in rows])
+        rows = np.ascontiguousarray(rows)
+        return self._find(rows, _row_hashes(rows, self._weights))
+
+    def _find(
+        self, rows: npt.NDArray[np.uint8], hashes: npt.NDArray[np.int64]
+    ) -> npt.NDArray[np.int64]:
+        """The ids of flat keys ``rows`` (n by width bytes) whose index hashes are ``hashes``."""
+        n, w = rows.shape
+        query = _words(rows)
         table = np.frombuffer(self._table, dtype=np.int32)
         stored = _words(np.frombuffer(self.data, dtype=np.uint8).reshape(-1, w))
         result = np.full(n, _EMPTY, dtype=np.int64)
@@ -431,8 +477,8 @@ class FlatStore:
             pending, slot = pending[differ], (slot[differ] + 1) & self._mask
         del table, stored
         # The last few keys of long probe chains, one at a time (cheaper than numpy calls).
-        for n, at in zip(pending.tolist(), slot.tolist(), strict=True):
-            result[n] = self._probe_fixed(cast(bytes, keys[n]), at)
+        for k, at in zip(pending.tolist(), slot.tolist(), strict=True):
+            result[k] = self._probe_fixed(rows[k].tobytes(), at)
         return result
 
     def _probe_fixed(self, key: bytes, slot: int) -> int:

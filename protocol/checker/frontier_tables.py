@@ -1,0 +1,144 @@
+"""Look-up tables for the numpy frontier (`protocol.checker.frontier`), filled from a
+`protocol.system.System`'s own memoised steps.
+
+Each table maps interned ids (a module's local state, a message, a channel's contents) to
+what the system's Python code computed for them, as numpy arrays, so a whole frontier is
+looked up at once. A table starts empty; a look-up that misses asks the system (its
+`protocol.interning.LocalSteps`: ``step``, ``pop``, ``push``, which memoise too) once for
+each distinct missing entry, stores the answer and looks up again. Nothing here computes a
+protocol step: the automaton runs only inside the system's code.
+
+- `LazyTable`: a dense 1-D or 2-D ``int64`` array (``MISS`` where unknown) that grows by
+  doubling to the largest index asked for.
+- `Outcomes`: the outcomes of the memoised steps met so far, one *group* per step: how many
+  outcomes, and for each its next local state and its sends (port and message), padded
+  with ``-1``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from protocol.interning import StepOut
+
+__all__ = ["MISS", "Ints", "LazyTable", "Outcomes"]
+
+Ints = npt.NDArray[np.int64]
+
+MISS = -2
+"""An entry not asked for yet (-1 means something: an overflowing push)."""
+
+_MAX_CELLS = 1 << 27
+"""The most cells a table holds (1 GiB of int64): a model that needs more is refused."""
+
+
+class TableLimitError(MemoryError):
+    """A look-up table would outgrow `_MAX_CELLS`."""
+
+
+def _grown(size: int, needed: int) -> int:
+    while size < needed:
+        size *= 2
+    return size
+
+
+class LazyTable:
+    """A dense table of ``int64`` over one or two id axes, filled on demand by ``fill``.
+
+    ``fill(x)`` (one axis) or ``fill(x, y)`` (two) is called once for each distinct index
+    asked for and not yet known; it returns the entry (never `MISS`).
+    """
+
+    def __init__(self, fill: Callable[..., int], axes: int) -> None:
+        self._fill = fill
+        self._axes = axes
+        self.cells: Ints = np.full((16,) * axes, MISS, dtype=np.int64)
+
+    def _fit(self, highs: Sequence[int]) -> None:
+        shape = self.cells.shape
+        if all(h < s for h, s in zip(highs, shape, strict=True)):
+            return
+        new = tuple(_grown(s, h + 1) for h, s in zip(highs, shape, strict=True))
+        if int(np.prod(new)) > _MAX_CELLS:
+            raise TableLimitError(f"a frontier look-up table would need {new} cells")
+        grown = np.full(new, MISS, dtype=np.int64)
+        grown[tuple(slice(0, s) for s in shape)] = self.cells
+        self.cells = grown
+
+    def get(self, x: Ints, y: Ints | None = None) -> Ints:
+        """The entries at ``x`` (and ``y``), asking ``fill`` for the missing ones."""
+        if x.size == 0:
+            return np.zeros(0, dtype=np.int64)
+        if y is None:
+            self._fit([int(x.max())])
+            out: Ints = self.cells[x]
+            missed = out == MISS
+            if missed.any():
+                for a in np.unique(x[missed]).tolist():
+                    self.cells[a] = self._fill(a)
+                out = self.cells[x]
+            return out
+        self._fit([int(x.max()), int(y.max())])
+        out = self.cells[x, y]
+        missed = out == MISS
+        if missed.any():
+            xs, ys = x[missed], y[missed]
+            pairs = np.unique(xs * np.int64(self.cells.shape[1]) + ys)
+            width = self.cells.shape[1]
+            for code in pairs.tolist():
+                a, b = divmod(code, width)
+                self.cells[a, b] = self._fill(a, b)
+            out = self.cells[x, y]
+        return out
+
+
+class Outcomes:
+    """The outcomes of memoised steps, by group: ``count[g]`` outcomes, outcome ``k`` going
+    to local state ``state[g, k]`` with sends ``port[g, k, j]``, ``message[g, k, j]``
+    (``-1`` past its last send, ``sends[g, k]`` of them)."""
+
+    def __init__(self) -> None:
+        self.groups = 0
+        self.count: Ints = np.zeros(16, dtype=np.int64)
+        self.state: Ints = np.full((16, 1), -1, dtype=np.int64)
+        self.sends: Ints = np.zeros((16, 1), dtype=np.int64)
+        self.port: Ints = np.full((16, 1, 1), -1, dtype=np.int64)
+        self.message: Ints = np.full((16, 1, 1), -1, dtype=np.int64)
+
+    @property
+    def most(self) -> int:
+        """The most outcomes of any group (the width of `state`)."""
+        return int(self.state.shape[1])
+
+    def add(self, outs: tuple[StepOut, ...]) -> int:
+        """A new group for a step's outcomes; its number."""
+        g = self.groups
+        k = max(1, len(outs))
+        j = max([1, *(len(o.sends) for o in outs)])
+        rows = _grown(self.count.shape[0], g + 1)
+        if rows != self.count.shape[0] or k > self.most or j > self.port.shape[2]:
+            self._resize(rows, max(k, self.most), max(j, self.port.shape[2]))
+        self.count[g] = len(outs)
+        for n, o in enumerate(outs):
+            self.state[g, n] = o.state
+            self.sends[g, n] = len(o.sends)
+            for s, (port, mid) in enumerate(o.sends):
+                self.port[g, n, s] = port
+                self.message[g, n, s] = mid
+        self.groups = g + 1
+        return g
+
+    def _resize(self, rows: int, k: int, j: int) -> None:
+        def grow(old: Ints, shape: tuple[int, ...], fill: int) -> Ints:
+            new = np.full(shape, fill, dtype=np.int64)
+            new[tuple(slice(0, s) for s in old.shape)] = old
+            return new
+
+        self.count = grow(self.count, (rows,), 0)
+        self.state = grow(self.state, (rows, k), -1)
+        self.sends = grow(self.sends, (rows, k), 0)
+        self.port = grow(self.port, (rows, k, j), -1)
+        self.message = grow(self.message, (rows, k, j), -1)
