@@ -27,6 +27,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 from protocol.checker.bfs import STORE
+from protocol.checker.parallel import MAX_WORKERS
 from protocol.checker.properties import Property
 from protocol.checker.store import STORES
 from protocol.config import Config, ConfigError, dump_toml, option
@@ -110,6 +111,13 @@ class CheckConfig(Config):
         STORE,
         "where visited states are kept: flat (one byte array, ~46 B a state) or object (a dict)",
         choices=STORES,
+    )
+    workers: int = option(
+        1,
+        "worker processes of the search, states partitioned by hash (safety properties only)",
+        low=1,
+        high=MAX_WORKERS,
+        metavar="K",
     )
     properties: tuple[str, ...] | None = option(
         None,

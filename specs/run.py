@@ -23,6 +23,7 @@ symmetry = false
 reduction = "none"
 safety_only = false
 store = "flat"
+workers = 1
 >>> RunConfig.from_mapping({"model": "loop", "options": {"modules": "six"}})
 Traceback (most recent call last):
 ...
@@ -102,6 +103,7 @@ class RunConfig:
             symmetry=limits.symmetry,
             reduction=limits.reduction,
             store=limits.store,
+            workers=limits.workers,
             bounds=Bounds(
                 max_states=limits.max_states,
                 max_seconds=limits.max_seconds,

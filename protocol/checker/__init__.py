@@ -21,6 +21,7 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 from protocol.checker.bfs import Bounds, Discovery, Exploration, Result, explore, peak_rss_mb
 from protocol.checker.liveness import check_liveness
@@ -75,6 +76,7 @@ def check(
     progress: Callable[[int, int], None] | None = None,
     reduction: str | PartialOrder | None = None,
     store: str | None = None,
+    workers: int = 1,
 ) -> Result:
     """Explore ``model`` and decide every property; see `Result` for what comes back.
 
@@ -92,7 +94,23 @@ def check(
     ``store`` names where visited states are kept (`protocol.checker.store.STORES`; default
     `protocol.checker.bfs.STORE`): both give the same states, verdicts and traces, the flat
     one in about a third of the memory.
+
+    ``workers`` > 1 runs the breadth-first search in that many processes, the states
+    partitioned by hash (`protocol.checker.parallel`): safety properties only, the same
+    states, transitions, depth and verdicts, shortest counterexamples of the same length, no
+    exploration kept in the result; what it cannot run is refused with a
+    `protocol.checker.parallel.ParallelError` naming the field.
     """
+    if workers != 1:
+        return _check_parallel(
+            model,
+            properties,
+            workers=workers,
+            bounds=bounds,
+            symmetry=symmetry,
+            progress=progress,
+            refused={"edges": edges, "reduction": reduction, "store": store},
+        )
     por: PartialOrder | None
     if reduction is None or reduction == "none":
         por = None
@@ -130,6 +148,34 @@ def check(
         return _result(exp, properties, sym)
     _result(partial, properties, sym, interrupted=True)  # raises Interrupted with the result
     raise AssertionError("unreachable")
+
+
+def _check_parallel(
+    model: Model,
+    properties: Sequence[Property],
+    *,
+    workers: int,
+    bounds: Bounds | None,
+    symmetry: bool | Symmetry,
+    progress: Callable[[int, int], None] | None,
+    refused: dict[str, Any],
+) -> Result:
+    """`check` by ``workers`` processes (``refused``: the options it refuses when set)."""
+    from protocol.checker.parallel import ParallelError, check_parallel, refusal
+
+    why = refusal(model, properties, workers=workers, **refused)
+    if why is not None:
+        raise ParallelError(why)
+    sym: Symmetry | None = symmetry if isinstance(symmetry, Symmetry) else None
+    if symmetry is True:
+        from protocol.system import System
+
+        if not isinstance(model, System):
+            raise SymmetryError("symmetry=True needs a System model (or pass a Symmetry)")
+        sym = Symmetry(model)
+    return check_parallel(
+        model, properties, workers=workers, bounds=bounds, symmetry=sym, progress=progress
+    )
 
 
 def _result(

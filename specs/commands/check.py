@@ -28,6 +28,7 @@ from typing import Any
 
 from protocol.checker import ReductionError, Result, SymmetryError, render_text
 from protocol.checker.msc import write_msc
+from protocol.checker.parallel import ParallelError
 from protocol.commands.guard import OptionError, check_outputs
 from protocol.commands.options import (
     add_config_files,
@@ -56,6 +57,7 @@ INPUT_ERRORS: tuple[type[Exception], ...] = (
     PlanError,
     ReductionError,
     ConfigError,
+    ParallelError,
 )
 
 

@@ -43,7 +43,13 @@ def test_a_saved_run_reruns_to_the_same_table(
             "changes": 1,
             "anywhere": False,
         },
-        "check": {"symmetry": True, "reduction": "none", "safety_only": False, "store": "flat"},
+        "check": {
+            "symmetry": True,
+            "reduction": "none",
+            "safety_only": False,
+            "store": "flat",
+            "workers": 1,
+        },
     }
     code, again, _ = run(capsys, "check", "--config", str(saved))
     strip = [line.split("  ")[0] for line in first.splitlines()]

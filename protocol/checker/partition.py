@@ -1,0 +1,397 @@
+"""One worker of the parallel search (`protocol.checker.parallel`): the states it owns.
+
+A worker is a forked process that owns the states whose key hashes to it (`owners`), in its
+own `protocol.checker.store.FlatStore`, and runs the levels its coordinator asks for: expand
+its frontier with ``next_keys``, bucket the next keys by owner, swap the buckets with every
+other worker (`PipeExchange` or `ShmExchange`), keep what is new (as many as the coordinator
+allows), and evaluate the safety properties on it. State ids across workers are global:
+``local * workers + owner``, the parents stored with each state, so a trace is a chain of them.
+
+Interned tables. A `protocol.system.System` key holds indices into interned tables (local
+states, messages, channel contents) that grow as the search meets new values, so two
+processes interning on their own would number one value differently and their keys would
+not mean the same state. A worker's tables are swapped for `SharedTable`, which asks the
+coordinator (the one numbering) for every value it does not know yet and learns every
+value numbered since it last asked; the coordinator also sends what is new before a worker
+reads keys other workers made. Keys mean one thing everywhere, the hash that partitions
+them is the same everywhere, and the coordinator decodes any of them for traces.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import signal
+import struct
+import threading
+import time
+from collections.abc import Callable, Sequence
+from multiprocessing import shared_memory
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from protocol.checker.model import OVERFLOW, Key, Model
+from protocol.checker.properties import Kind, Property
+from protocol.checker.store import FlatStore, _row_hashes, _row_weights
+from protocol.checker.symmetry import Symmetry, SymmetryError
+from protocol.interning import Table
+
+__all__ = ["TABLES", "PipeExchange", "SharedTable", "ShmExchange", "Worker", "owners"]
+
+CHUNK = 2048
+"""States expanded between two looks at the stop flag."""
+
+SYMMETRY_CHECKS = 2000
+"""As `protocol.checker.bfs.SYMMETRY_CHECKS`, per worker (then 1 state in 97)."""
+
+TABLES = ("states", "messages", "contents")
+"""The interned tables of a `protocol.interning.LocalSteps` that keys index."""
+
+_HEAD = struct.Struct("<qq")  # keys in the bucket, the parent of an overflow (-1: none)
+
+Sync = dict[str, list[Any]]
+"""Values numbered since a worker last heard, table by table (in number order)."""
+
+
+def owners(blob: bytes, width: int, workers: int) -> npt.NDArray[np.int64]:
+    """The worker owning each key of ``blob`` (keys of ``width`` bytes end to end): the top of
+    `protocol.checker.store.row_hash`, ``row_hash * workers >> 32``. Not ``row_hash %
+    workers``: a store's table takes its home slots from the low bits of the same hash, and
+    keys sharing their low bits would fill one slot in ``workers``."""
+    if not blob:
+        return np.zeros(0, dtype=np.int64)
+    rows = np.frombuffer(blob, dtype=np.uint8).reshape(-1, width)
+    return (_row_hashes(rows, _row_weights(width)) * workers) >> 32
+
+
+class SharedTable(Table):
+    """A `Table` whose numbers come from the coordinator: a value not known here is asked
+    for (`Worker.ask`), so every process numbers every value alike."""
+
+    __slots__ = ()
+
+    def id(self, value: Any) -> int:
+        found = self.ids.get(value)
+        if found is None:
+            if not _ASK:
+                raise RuntimeError("a shared table outside a worker")
+            found = _ASK[0](self, value)
+        return found
+
+
+_ASK: list[Callable[[Table, Any], int]] = []
+"""The worker's `Worker.ask` (set after the fork: one worker a process)."""
+
+
+def learn(table: Table, values: Sequence[Any]) -> None:
+    """Append values the coordinator numbered (the next numbers of ``table``)."""
+    for value in values:
+        table.ids[value] = len(table.values)
+        table.values.append(value)
+
+
+class PipeExchange:
+    """Buckets swapped through one duplex pipe per pair of workers: a thread sends every
+    outgoing bucket while the worker reads the incoming ones as they come (no pair can
+    block on each other: readers never write, the writer never reads)."""
+
+    def __init__(self, peers: dict[int, Connection]) -> None:
+        self.peers = peers
+
+    def swap(self, out: dict[int, bytes]) -> dict[int, bytes]:
+        failed: list[BaseException] = []
+
+        def send() -> None:
+            try:
+                for j, conn in self.peers.items():
+                    conn.send_bytes(out[j])
+            except BaseException as err:  # reported by the reader below
+                failed.append(err)
+
+        sender = threading.Thread(target=send, daemon=True)
+        sender.start()
+        got: dict[int, bytes] = {}
+        by_conn = {conn: j for j, conn in self.peers.items()}
+        while len(got) < len(self.peers):
+            for conn in wait([c for c, j in by_conn.items() if j not in got]):
+                assert isinstance(conn, Connection)
+                got[by_conn[conn]] = conn.recv_bytes()
+        sender.join()
+        if failed:
+            raise failed[0]
+        return got
+
+
+class ShmExchange:
+    """Buckets swapped through `multiprocessing.shared_memory`: each outgoing bucket is
+    written into a new segment whose name (and size) goes through the pair's pipe; the
+    reader copies it out and unlinks it. Names start with ``prefix`` (the coordinator
+    removes any left behind by a worker that died)."""
+
+    def __init__(self, peers: dict[int, Connection], prefix: str) -> None:
+        self.peers, self.prefix, self.count = peers, prefix, 0
+
+    def swap(self, out: dict[int, bytes]) -> dict[int, bytes]:
+        me = os.getpid()
+        for j, conn in self.peers.items():
+            blob = out[j]
+            self.count += 1
+            name = f"{self.prefix}{me}_{self.count}"
+            seg = shared_memory.SharedMemory(name=name, create=True, size=max(1, len(blob)))
+            _untrack(seg)
+            seg.buf[: len(blob)] = blob  # type: ignore[index]
+            seg.close()
+            conn.send((name, len(blob)))  # a few bytes: never fills the pipe
+        got: dict[int, bytes] = {}
+        for j, conn in self.peers.items():
+            name, size = conn.recv()
+            seg = shared_memory.SharedMemory(name=name)
+            _untrack(seg)
+            got[j] = bytes(seg.buf[:size])  # type: ignore[index]
+            seg.close()
+            seg.unlink()
+        return got
+
+
+def _untrack(seg: shared_memory.SharedMemory) -> None:
+    """Keep Python 3.11's resource tracker off a segment (it would unlink it, or warn, when
+    the process that opened it exits; the reader unlinks it)."""
+    from multiprocessing import resource_tracker
+
+    resource_tracker.unregister(seg._name, "shared_memory")  # type: ignore[attr-defined]
+
+
+class Worker:
+    """The search of one worker, driven by messages from the coordinator on ``ctl``."""
+
+    def __init__(
+        self,
+        me: int,
+        *,
+        workers: int,
+        model: Model,
+        props: tuple[Property, ...],
+        symmetry: Symmetry | None,
+        ctl: Connection,
+        exchange: PipeExchange | ShmExchange,
+        stop: Any,
+    ) -> None:
+        self.me, self.k, self.model, self.symmetry = me, workers, model, symmetry
+        self.ctl, self.exchange, self.stop = ctl, exchange, stop
+        self.store = FlatStore()
+        self.safety = [p for p in props if p.kind in (Kind.ALWAYS, Kind.SOMETIMES)]
+        self.deadlocks = [p for p in props if p.kind is Kind.DEADLOCK]
+        self.all_props = props
+        self.width = 0
+        self.frontier = (0, 0)
+        self.next_keys: Callable[[Key], list[Key] | None] = model.next_keys  # type: ignore[attr-defined]
+        self.canon: Callable[[Key], Key] | None = symmetry.canonical if symmetry else None
+        self.tables: dict[int, str] = {}
+        self.by_name: dict[str, Table] = {}
+
+    # -- interned tables -------------------------------------------------------------------
+    def share(self, tables: dict[str, Table]) -> None:
+        """Number values through the coordinator from now on (``tables``: the model's)."""
+        for name, table in tables.items():
+            table.__class__ = SharedTable
+            self.tables[id(table)] = name
+        self.by_name = tables
+        _ASK[:] = [self.ask]
+
+    def ask(self, table: Table, value: Any) -> int:
+        self.ctl.send(("intern", self.tables[id(table)], value))
+        number, sync = self.ctl.recv()
+        self.learn(sync)
+        return int(number)
+
+    def learn(self, sync: Sync) -> None:
+        for name, values in sync.items():
+            learn(self.by_name[name], values)
+
+    # -- the loop --------------------------------------------------------------------------
+    def serve(self) -> None:
+        """Answer the coordinator until it says ``quit`` (errors go back to it)."""
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the coordinator's
+        try:
+            self._start()
+            while True:
+                msg = self.ctl.recv()
+                if msg[0] == "expand":
+                    self.learn(msg[1])
+                    decided = set(msg[2])
+                    self.safety = [p for p in self.safety if p.name not in decided]
+                    self.deadlocks = [p for p in self.deadlocks if p.name not in decided]
+                    self._level()
+                elif msg[0] == "path":
+                    self.ctl.send([self._state(local) for local in msg[1]])
+                else:
+                    return
+        except BaseException as err:
+            try:
+                self.ctl.send(("error", err))
+            except Exception:
+                self.ctl.send(("error", RuntimeError(f"{type(err).__name__}: {err}")))
+
+    def _state(self, local: int) -> tuple[Key, int]:
+        return self.store.key(local), self.store.parent[local]
+
+    def _start(self) -> None:
+        keys = [k for _, k in self.model.initial()]
+        if self.canon is not None:
+            keys = [self.canon(k) for k in keys]
+        width = {len(k) for k in keys if isinstance(k, bytes)}
+        if len(width) != 1 or not all(isinstance(k, bytes) for k in keys):
+            raise ValueError("initial keys are not bytes of one width")
+        self.width = width.pop()
+        mine = owners(b"".join(keys), self.width, self.k)  # type: ignore[arg-type]
+        for key, owner in zip(keys, mine.tolist(), strict=True):
+            if owner == self.me:
+                self.store.add(key, -1)
+        self._report_stored(0, len(self.store), 0, aborted=False, stuck=[])
+
+    def _report_stored(
+        self, first: int, new: int, transitions: int, *, aborted: bool, stuck: list[Any]
+    ) -> None:
+        """Say how many states are new; keep as many as the coordinator allows, then say
+        what the kept ones violate."""
+        self.ctl.send(("stored", new, transitions, aborted, stuck, _rss()))
+        keep, sync = self.ctl.recv()
+        self.learn(sync)
+        self.store.truncate(first + keep)
+        found = self._label(first, first + keep)
+        self.frontier = (first, first + keep)
+        self.ctl.send(("level", keep, found, self.store.stored_bytes(), _rss(), _cpu()))
+
+    def _label(self, start: int, stop: int) -> list[tuple[str, int]]:
+        """The first state of ``start .. stop - 1`` that decides each pending property (as
+        global ids), a channel overflow too."""
+        found: list[tuple[str, int]] = []
+        view, k, me, sym = self.model.view, self.k, self.me, self.symmetry
+        pending = list(self.safety)
+        for s, key in enumerate(self.store.keys_between(start, stop), start):
+            if key == OVERFLOW:
+                found.append(("channel capacity", s * k + me))
+                continue
+            v = view(key)
+            if sym is not None and (s < SYMMETRY_CHECKS or s % 97 == 0):
+                self._check_symmetric(key, v)
+            for p in pending:
+                if bool(p.predicate(v)) != (p.kind is Kind.ALWAYS):
+                    found.append((p.name, s * k + me))
+                    pending = [q for q in pending if q is not p]
+        self.safety = [p for p in self.safety if p in pending]
+        return found
+
+    def _check_symmetric(self, key: Key, view: Any) -> None:
+        assert self.symmetry is not None
+        for g in range(1, self.symmetry.order):
+            other = self.model.view(self.symmetry.apply(key, g))
+            for p in self.all_props:
+                if p(view) != p(other):
+                    raise SymmetryError(
+                        f"property {p.name!r} tells apart two states that differ only by the "
+                        f"automorphism {list(self.symmetry.perms[g])}: "
+                        "symmetry reduction would be unsound"
+                    )
+
+    # -- one level -------------------------------------------------------------------------
+    def _level(self) -> None:
+        first: dict[Key, int] = {}  # next key -> a parent (global id), each key once
+        transitions, aborted = 0, False
+        stuck: list[tuple[str, int]] = []
+        lo, hi = self.frontier
+        k, me, canon, next_keys = self.k, self.me, self.canon, self.next_keys
+        for start in range(lo, hi, CHUNK):
+            if self.stop.value:
+                aborted = True
+                break
+            keys = self.store.keys_between(start, min(hi, start + CHUNK))
+            for s, key in enumerate(keys, start):
+                if key == OVERFLOW:
+                    continue
+                nexts = next_keys(key)
+                if nexts is None:  # every branch of every action, as the serial search
+                    nexts = [raw for _, bs in self.model.successors(key) for _, raw in bs]
+                if not nexts:
+                    stuck += self._deadlocked(key, s * k + me, stuck)
+                    continue
+                transitions += len(nexts)
+                first.update(dict.fromkeys(map(canon, nexts) if canon else nexts, s * k + me))
+        overflow = first.pop(OVERFLOW, -1)
+        out = self._buckets(first, overflow)
+        got = self.exchange.swap({j: b for j, b in out.items() if j != me})
+        got[me] = out[me]
+        before = len(self.store)
+        new = self._merge([got[j] for j in range(k)])
+        self._report_stored(before, new, transitions, aborted=aborted, stuck=stuck)
+
+    def _deadlocked(self, key: Key, gid: int, found: list[tuple[str, int]]) -> list[Any]:
+        """The deadlock properties a state with no next key violates (not yet reported)."""
+        done = {name for name, _ in found}
+        view = self.model.view(key)
+        return [(p.name, gid) for p in self.deadlocks if p.name not in done and not p(view)]
+
+    def _buckets(self, first: dict[Key, int], overflow: int) -> dict[int, bytes]:
+        """The next keys and their parents, worker by worker, as bytes (`_HEAD`, keys, int64
+        parents); an overflow goes to worker 0."""
+        keys = list(first)
+        blob = b"".join(keys)  # type: ignore[arg-type]
+        if len(blob) != len(keys) * self.width:
+            raise ValueError(f"next keys are not all bytes of width {self.width}")
+        n, w = len(keys), self.width
+        owner = owners(blob, w, self.k)
+        order = np.argsort(owner, kind="stable")
+        rows = np.frombuffer(blob, dtype=np.uint8).reshape(n, w)[order]
+        parents = np.fromiter(first.values(), np.int64, n)[order]
+        bounds = np.searchsorted(owner[order], np.arange(self.k + 1))
+        out: dict[int, bytes] = {}
+        for j in range(self.k):
+            a, b = int(bounds[j]), int(bounds[j + 1])
+            head = _HEAD.pack(b - a, overflow if j == 0 else -1)
+            out[j] = head + rows[a:b].tobytes() + parents[a:b].tobytes()
+        return out
+
+    def _merge(self, buckets: list[bytes]) -> int:
+        """Store the keys of ``buckets`` not stored yet (the first parent of each); how many."""
+        keys: list[Key] = []
+        parents: list[npt.NDArray[np.int64]] = []
+        overflow, w = -1, self.width
+        for blob in buckets:
+            n, over = _HEAD.unpack_from(blob)
+            if over >= 0 and overflow < 0:
+                overflow = over
+            end = _HEAD.size + n * w
+            part = blob[_HEAD.size : end]
+            keys += [part[o : o + w] for o in range(0, n * w, w)]
+            parents.append(np.frombuffer(blob, dtype=np.int64, count=n, offset=end))
+        store = self.store
+        found = store.find_many(keys)
+        missing = np.flatnonzero(found < 0)
+        new_keys: list[Key] = []
+        new_parents: list[int] = []
+        if missing.size:
+            at = missing.tolist()
+            firsts = dict(zip(reversed([keys[m] for m in at]), reversed(at), strict=True))
+            order = np.sort(np.fromiter(firsts.values(), np.int64, len(firsts)))
+            new_keys = [keys[m] for m in order.tolist()]
+            new_parents = np.concatenate(parents)[order].tolist()
+        limit = (2**31 - 2) // self.k
+        if len(store) + len(new_keys) + 1 > limit:
+            raise OverflowError(f"a worker of {self.k} holds at most {limit:,} states")
+        start = len(store)
+        store.extend(new_keys, new_parents)
+        if overflow >= 0 and store.get(OVERFLOW) is None:
+            store.add(OVERFLOW, overflow)
+        return len(store) - start
+
+
+def _rss() -> float:
+    """Peak resident memory of this process, MB."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def _cpu() -> float:
+    return time.process_time()
