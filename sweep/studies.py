@@ -114,9 +114,9 @@ def _timeout(c: Mapping[str, Any]) -> Figures:
 
 
 def _verdict(c: Mapping[str, Any]) -> Figures:
-    from protocol.checker import check
+    from protocol.checker import explore
     from protocol.checker.timing import terminal_values
-    from specs.loop import flags, hormone_system, loop_properties, truth_of
+    from specs.loop import flags, hormone_system, truth_of
     from specs.loop_params import LoopParams, Reading, hormone
     from specs.loop_sweeps import READINGS, kind_of
 
@@ -128,8 +128,10 @@ def _verdict(c: Mapping[str, Any]) -> Figures:
     system = hormone_system(
         topology, hormone(Reading.PAPER, params, **options), delay=delay, oriented=oriented
     )
-    result = check(system, loop_properties())
-    settles = terminal_values(result.exploration, flags)  # type: ignore[arg-type]
+    # What the state space settles to needs its edges, not the loop properties: deciding them
+    # (labels on every state, two searches for fair components) cost more than half a cell.
+    exploration = explore(system, (), edges=True)
+    settles = terminal_values(exploration, flags)
     truth = truth_of(topology).in_loop
     figures = {
         "topology": str(topology),
@@ -138,7 +140,7 @@ def _verdict(c: Mapping[str, Any]) -> Figures:
         "settles_to": "|".join(sorted(bits(v) for v in settles)),
         "right": settles == {truth},
     }
-    return figures, result.states
+    return figures, len(exploration.graph)
 
 
 def bits(flags: object) -> str:
