@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from protocol.checker.frontier import CHUNK as FRONTIER_CHUNK
 from protocol.checker.frontier import CORES, CoreError, Frontier, refusal
@@ -361,7 +362,7 @@ class _Run:
         # The numpy core (`protocol.checker.frontier`) expands runs as arrays.
         self.frontier: Frontier | None = None
         if numpy_core and self.flat is not None:
-            self.frontier = Frontier(model, self.flat, self.label, self.terminal)
+            self.frontier = Frontier(model, self.flat, self.label, self.label_batch, self.terminal)
             self.chunk = FRONTIER_CHUNK
 
     def label(self, i: int, key: Key | None = None) -> None:
@@ -397,6 +398,24 @@ class _Run:
                 )
         for p, store in self.stores:
             store.append(bool(p.predicate(view)))
+
+    def label_batch(self, first: int, values: Callable[[Property], npt.NDArray[np.bool_]]) -> None:
+        """Label the states from ``first`` on at once (the numpy core's: flat keys, none
+        `OVERFLOW`, no symmetry), given each property's values on them, ``values(p)``: the
+        discoveries (in the order of their states) and labels `label` gives state by state."""
+        assert self.symmetry is None
+        found: list[tuple[int, int, Property]] = []
+        for rank, p in enumerate(self.pending):
+            hit = np.flatnonzero(values(p) != (p.kind is Kind.ALWAYS))
+            if hit.size:
+                found.append((int(hit[0]), rank, p))
+        for at, _, p in sorted(found, key=lambda f: (f[0], f[1])):
+            self.pending = [q for q in self.pending if q is not p]
+            status = "violated" if p.kind is Kind.ALWAYS else "witnessed"
+            trace = trace_to(self.model, self.graph, first + at, None)
+            self.discoveries[p.name] = Discovery(p.name, p.kind, status, trace)
+        for p, store in self.stores:
+            store.extend(values(p).astype(np.uint8).tobytes())
 
     def _check_symmetric(self, key: Key, view: Any) -> None:
         assert self.symmetry is not None

@@ -41,8 +41,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from protocol.checker.frontier_tables import Ints, LazyTable, Outcomes
+from protocol.checker.frontier_labels import Bools, Values
+from protocol.checker.frontier_tables import Ints, LazyTable, Outcomes, distinct_rows
 from protocol.checker.model import OVERFLOW, Key
+from protocol.checker.properties import Property
 from protocol.checker.store import FlatStore
 from protocol.network import Order, Startup
 from protocol.slots import EMPTY, NOT_STARTED_ID, RECEIVE, TICK
@@ -116,6 +118,12 @@ def refusal(
     return None
 
 
+def _system_view() -> Any:
+    from protocol.system import System
+
+    return System.view
+
+
 class _NotCoveredError(Exception):
     """A run the arrays do not cover (a delivery to a module not running): the system's own
     `next_keys` expands it."""
@@ -124,8 +132,10 @@ class _NotCoveredError(Exception):
 class Frontier:
     """The numpy expansion of runs of a `System`'s BFS queue, into a `FlatStore`.
 
-    ``label(i, key)`` decides the safety properties of new state ``i`` (the explorer's own),
-    ``terminal`` collects the states without successors, as the Python core does.
+    ``label(i, key)`` labels new state ``i`` (the explorer's own: used for `OVERFLOW`),
+    ``label_batch(first, values)`` the new states from ``first`` on given ``values(p)``, each
+    property's values on them (`protocol.checker.frontier_labels.Values`); ``terminal``
+    collects the states without successors, as the Python core does.
     """
 
     def __init__(
@@ -133,9 +143,13 @@ class Frontier:
         system: Any,
         store: FlatStore,
         label: Callable[[int, Key], None],
+        label_batch: Callable[[int, Callable[[Property], Bools]], None],
         terminal: list[int],
     ) -> None:
         self.system, self.store, self.label, self.terminal = system, store, label, terminal
+        self.label_batch = label_batch
+        self.values: dict[int, Values] = {}
+        self.traced = type(system).view is _system_view()
         layout = system.layout
         self.n, self.slots = system.n, layout.slots
         self.dtype = np.dtype("<u2" if layout.word == 16 else "<u4")
@@ -211,7 +225,7 @@ class Frontier:
         stuck = (np.flatnonzero(per == 0) + i).tolist()
         if overflow is not None and i <= overflow < end:
             stuck = [s for s in stuck if s != overflow]
-        first = _first_occurrences(cand)
+        first, _ = distinct_rows(cand, groups=False)
         over = cand[first, self.slots] == 1
         found = np.full(first.size, -1, dtype=np.int64)
         plain = first[~over]
@@ -249,11 +263,26 @@ class Frontier:
                 continue
             if not rows.size:
                 continue
-            blob = np.ascontiguousarray(cand[rows, : self.slots]).tobytes()
-            first_id = store.extend_rows(
-                np.frombuffer(blob, dtype=np.uint8).reshape(rows.size, w), owners
+            vectors = np.ascontiguousarray(cand[rows, : self.slots])
+            first_id = store.extend_rows(vectors.view(np.uint8).reshape(rows.size, w), owners)
+
+            def values(prop: Property, vectors: npt.NDArray[Any] = vectors) -> Bools:
+                return self._values(prop).of(vectors)
+
+            try:
+                self.label_batch(first_id, values)
+            except KeyboardInterrupt:
+                store.truncate(first_id)  # keep only labelled states (the explorer trims
+                raise  # their labels)
+
+    def _values(self, prop: Property) -> Values:
+        found = self.values.get(id(prop))
+        if found is None:
+            system = self.system
+            found = self.values[id(prop)] = Values(
+                prop, system, lambda row: system.view(row.tobytes()), traced=self.traced
             )
-            self._label_all(first_id, [blob[o : o + w] for o in range(0, len(blob), w)])
+        return found
 
     def _label_all(self, first_id: int, keys: list[Key]) -> None:
         j = first_id
@@ -395,41 +424,3 @@ class Frontier:
         if flagged:
             gone = rows[view[rows, s] == 1]
             view[gone, :s] = 0
-
-
-_MIX = np.uint64(0x9E3779B97F4A7C15)
-
-
-def _first_occurrences(cand: npt.NDArray[Any]) -> Ints:
-    """The index of the first occurrence of each distinct row of ``cand``, ascending.
-
-    Each row is packed exactly into as few 64-bit words as its columns' largest values need;
-    one word is sorted as is, several are mixed into one hash, sorted, and every row checked
-    against the first row of its hash (a collision falls back to sorting the words)."""
-    if not cand.shape[0]:
-        return np.zeros(0, dtype=np.int64)
-    high = cand.max(axis=0).tolist()
-    words: list[npt.NDArray[np.uint64]] = []
-    used = 64
-    for col, top in enumerate(high):
-        bits = int(top).bit_length()
-        if not bits:
-            continue
-        if used + bits > 64:
-            words.append(np.zeros(cand.shape[0], dtype=np.uint64))
-            used = 0
-        words[-1] |= cand[:, col].astype(np.uint64) << np.uint64(used)
-        used += bits
-    if not words:  # every row the same
-        return np.zeros(1, dtype=np.int64)
-    if len(words) == 1:
-        first = np.unique(words[0], return_index=True)[1]
-        return np.sort(first).astype(np.int64)
-    mixed = words[0] * _MIX
-    for word in words[1:]:
-        mixed = (mixed ^ (mixed >> np.uint64(29))) * _MIX + word
-    _, first, inverse = np.unique(mixed, return_index=True, return_inverse=True)
-    rep = first[inverse.reshape(-1)]
-    if not all(bool(np.array_equal(word[rep], word)) for word in words):
-        first = np.unique(np.stack(words, axis=1), axis=0, return_index=True)[1]
-    return np.sort(first).astype(np.int64)

@@ -10,6 +10,7 @@ protocol step: the automaton runs only inside the system's code.
 
 - `LazyTable`: a dense 1-D or 2-D ``int64`` array (``MISS`` where unknown) that grows by
   doubling to the largest index asked for.
+- `distinct_rows`: the distinct rows of an array of ids, by one sort.
 - `Outcomes`: the outcomes of the memoised steps met so far, one *group* per step: how many
   outcomes, and for each its next local state and its sends (port and message), padded
   with ``-1``.
@@ -18,13 +19,14 @@ protocol step: the automaton runs only inside the system's code.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from protocol.interning import StepOut
 
-__all__ = ["MISS", "Ints", "LazyTable", "Outcomes"]
+__all__ = ["MISS", "Ints", "LazyTable", "Outcomes", "TableLimitError", "distinct_rows"]
 
 Ints = npt.NDArray[np.int64]
 
@@ -142,3 +144,59 @@ class Outcomes:
         self.sends = grow(self.sends, (rows, k), 0)
         self.port = grow(self.port, (rows, k, j), -1)
         self.message = grow(self.message, (rows, k, j), -1)
+
+
+_MIX = np.uint64(0x9E3779B97F4A7C15)
+
+
+def _words(rows: npt.NDArray[Any]) -> list[npt.NDArray[np.uint64]]:
+    """The rows packed exactly into as few 64-bit words as the columns' largest values need
+    (none when every row is the same)."""
+    count = rows.shape[0]
+    words: list[npt.NDArray[np.uint64]] = []
+    used = 64
+    for col, top in enumerate(rows.max(axis=0).tolist() if rows.shape[1] else []):
+        bits = int(top).bit_length()
+        if not bits:
+            continue
+        if used + bits > 64:
+            words.append(np.zeros(count, dtype=np.uint64))
+            used = 0
+        words[-1] |= rows[:, col].astype(np.uint64) << np.uint64(used)
+        used += bits
+    return words
+
+
+def distinct_rows(rows: npt.NDArray[Any], *, groups: bool = True) -> tuple[Ints, Ints]:
+    """The first occurrence of each distinct row of ``rows`` (a 2-D array of non-negative
+    integers), ascending, and (``groups``) for every row the number of its group, its
+    position in that list (else an empty array).
+
+    Rows are packed exactly into 64-bit words (`_words`); one word is sorted as is, several
+    are mixed into one hash, and every row is checked against its group's first row (a
+    collision falls back to sorting the words)."""
+    count = rows.shape[0]
+    none = np.zeros(0, dtype=np.int64)
+    if not count:
+        return none, none
+    words = _words(rows)
+    if not words:  # every row the same
+        return np.zeros(1, dtype=np.int64), np.zeros(count if groups else 0, dtype=np.int64)
+    if len(words) == 1:
+        _, first, inverse = np.unique(words[0], return_index=True, return_inverse=True)
+    else:
+        mixed = words[0] * _MIX
+        for word in words[1:]:
+            mixed = (mixed ^ (mixed >> np.uint64(29))) * _MIX + word
+        _, first, inverse = np.unique(mixed, return_index=True, return_inverse=True)
+        rep = first[inverse.reshape(-1)]
+        if not all(bool(np.array_equal(word[rep], word)) for word in words):
+            _, first, inverse = np.unique(
+                np.stack(words, axis=1), axis=0, return_index=True, return_inverse=True
+            )
+    if not groups:
+        return np.sort(first).astype(np.int64), none
+    order = np.argsort(first, kind="stable")  # groups numbered by first occurrence
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    return first[order].astype(np.int64), rank[inverse.reshape(-1)].astype(np.int64)
