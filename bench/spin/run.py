@@ -285,7 +285,9 @@ def ours_model(n: int, k: int, variant: str = "correct", *, interleaved: bool = 
     else:
         automaton = Election(size=n, ids=k, max_rounds=ROUNDS, hop_limit=n + 2)
     startup = Startup.INTERLEAVED if interleaved else Startup.TOGETHER
-    return System(ring(n), automaton, network=Network(), ticks=False, startup=startup)
+    # From N = 7 the channels hold more than 65,535 distinct contents: 32-bit slots.
+    wide = n >= 7
+    return System(ring(n), automaton, network=Network(), ticks=False, startup=startup, wide=wide)
 
 
 def _ours_child(n: int, k: int, variant: str, symmetry: bool, reduction: str) -> None:
