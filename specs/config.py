@@ -26,7 +26,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
-from protocol.checker.bfs import STORE
+from protocol.checker.bfs import CORE, STORE
+from protocol.checker.frontier import CORES
 from protocol.checker.parallel import MAX_WORKERS
 from protocol.checker.properties import Property
 from protocol.checker.store import STORES
@@ -111,6 +112,12 @@ class CheckConfig(Config):
         STORE,
         "where visited states are kept: flat (one byte array, ~46 B a state) or object (a dict)",
         choices=STORES,
+    )
+    core: str = option(
+        CORE,
+        "how states are expanded: numpy (a run of states as arrays: plain untimed FIFO systems, "
+        "safety only), python (one at a time), auto (numpy where it applies)",
+        choices=CORES,
     )
     workers: int = option(
         1,

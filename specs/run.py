@@ -23,6 +23,7 @@ symmetry = false
 reduction = "none"
 safety_only = false
 store = "flat"
+core = "auto"
 workers = 1
 >>> RunConfig.from_mapping({"model": "loop", "options": {"modules": "six"}})
 Traceback (most recent call last):
@@ -103,6 +104,7 @@ class RunConfig:
             symmetry=limits.symmetry,
             reduction=limits.reduction,
             store=limits.store,
+            core=limits.core,
             workers=limits.workers,
             bounds=Bounds(
                 max_states=limits.max_states,

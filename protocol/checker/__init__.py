@@ -24,6 +24,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from protocol.checker.bfs import Bounds, Discovery, Exploration, Result, explore, peak_rss_mb
+from protocol.checker.frontier import CoreError
 from protocol.checker.liveness import check_liveness
 from protocol.checker.model import OVERFLOW, Action, Model
 from protocol.checker.por import PartialOrder, ReductionError
@@ -77,6 +78,7 @@ def check(
     reduction: str | PartialOrder | None = None,
     store: str | None = None,
     workers: int = 1,
+    core: str | None = None,
 ) -> Result:
     """Explore ``model`` and decide every property; see `Result` for what comes back.
 
@@ -100,7 +102,15 @@ def check(
     states, transitions, depth and verdicts, shortest counterexamples of the same length, no
     exploration kept in the result; what it cannot run is refused with a
     `protocol.checker.parallel.ParallelError` naming the field.
+
+    ``core`` says how states are expanded in one process (`protocol.checker.frontier.CORES`;
+    default `protocol.checker.bfs.CORE`): ``numpy`` (whole runs of a level as arrays, for
+    plain `protocol.system.System` models on the safety fast path; anything else refused with
+    a `protocol.checker.frontier.CoreError` naming the field), ``python``, or ``auto`` (numpy
+    where it applies): the same states, verdicts and traces.
     """
+    if workers != 1 and core == "numpy":
+        raise CoreError("`core` numpy runs in one process: `workers` must be 1")
     if workers != 1:
         return _check_parallel(
             model,
@@ -141,6 +151,7 @@ def check(
             progress=progress,
             reduction=por,
             store=store,
+            core=core,
         )
     except Interrupted as stop:
         partial = stop.partial

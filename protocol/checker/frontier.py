@@ -48,6 +48,7 @@ from protocol.checker.properties import Property
 from protocol.checker.store import FlatStore
 from protocol.network import Order, Startup
 from protocol.slots import EMPTY, NOT_STARTED_ID, RECEIVE, TICK
+from protocol.view import View
 from protocol.wiring import StateLimitError
 
 __all__ = ["CHUNK", "CORES", "CoreError", "Frontier", "refusal"]
@@ -90,7 +91,7 @@ def refusal(
     if reduction:
         return f"{no} takes no `reduction` (its proviso asks for one state at a time)"
     if edges:
-        return f"{no} keeps no edges: liveness `properties` (and probabilities) need core python"
+        return f"{no} keeps no edges, which liveness properties need (`core` python or auto)"
     if not fast:
         return f"{no} is a safety fast path: it takes no full path (fast=False)"
     if not isinstance(model, System):
@@ -116,6 +117,11 @@ def refusal(
     if model.sampler is not None:
         return f"{no} does not sample outcomes (a random walk's `sampler` is set)"
     return None
+
+
+def _encoded_view(system: Any) -> Callable[[list[int]], Any]:
+    """The model's own view of a state vector (a subclass may change `view`)."""
+    return lambda vec: system.view(system.encode(vec))
 
 
 def _system_view() -> Any:
@@ -279,9 +285,8 @@ class Frontier:
         found = self.values.get(id(prop))
         if found is None:
             system = self.system
-            found = self.values[id(prop)] = Values(
-                prop, system, lambda row: system.view(row.tobytes()), traced=self.traced
-            )
+            view = (lambda vec: View(system, vec)) if self.traced else _encoded_view(system)
+            found = self.values[id(prop)] = Values(prop, system, view, traced=self.traced)
         return found
 
     def _label_all(self, first_id: int, keys: list[Key]) -> None:

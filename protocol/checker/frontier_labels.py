@@ -91,15 +91,22 @@ class Traced(View):
         return self._plain(range(layout.budget_slot, layout.world_slot)).settled_environment
 
 
+ADAPT = 4096
+"""States a traced property is evaluated on before `Values` judges its table: when the
+predicate ran on more than half of them (it reads nearly everything, so states rarely share
+what it read), the table is dropped and the predicate runs on plain views, state by state."""
+
+
 class Values:
     """The values of one property's predicate on rows of state vectors (see the module
-    docstring); ``traced`` False evaluates the model's ``view(row)`` row by row instead."""
+    docstring); ``traced`` False (or a table that does not pay: `ADAPT`) evaluates
+    ``view(vec)`` (the model's view of a state vector) state by state instead."""
 
     def __init__(
         self,
         prop: Property,
         system: Viewed,
-        view: Callable[[npt.NDArray[Any]], Any],
+        view: Callable[[list[int]], Any],
         *,
         traced: bool,
     ) -> None:
@@ -107,6 +114,8 @@ class Values:
         self.known: dict[tuple[int, ...], dict[bytes, bool]] = {}
         self.evaluated = 0
         """How many times the predicate ran."""
+        self.seen = 0
+        """How many states it was asked about."""
 
     def _evaluate(self, row: npt.NDArray[Any]) -> tuple[tuple[int, ...], bool]:
         self.evaluated += 1
@@ -117,12 +126,22 @@ class Values:
 
     def of(self, rows: npt.NDArray[Any]) -> Bools:
         """The predicate's value on each row."""
-        out = np.zeros(rows.shape[0], dtype=bool)
+        count = rows.shape[0]
+        self.seen += count
         if not self.traced:
-            for n, row in enumerate(rows):
-                out[n] = bool(self.prop.predicate(self.view(row)))
-                self.evaluated += 1
-            return out
+            self.evaluated += count
+            predicate, view = self.prop.predicate, self.view
+            return np.fromiter(
+                (bool(predicate(view(vec))) for vec in rows.tolist()), dtype=bool, count=count
+            )
+        before = self.evaluated
+        out = self._traced(rows)
+        if self.seen >= ADAPT and self.evaluated - before > count // 2:
+            self.traced, self.known = False, {}
+        return out
+
+    def _traced(self, rows: npt.NDArray[Any]) -> Bools:
+        out = np.zeros(rows.shape[0], dtype=bool)
         todo = np.arange(rows.shape[0])
         for cols, memo in self.known.items():  # read sets met before
             if not todo.size:

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from protocol.checker import ReductionError, Result, SymmetryError, render_text
+from protocol.checker.frontier import CoreError
 from protocol.checker.msc import write_msc
 from protocol.checker.parallel import ParallelError
 from protocol.commands.guard import OptionError, check_outputs
@@ -57,6 +58,7 @@ INPUT_ERRORS: tuple[type[Exception], ...] = (
     PlanError,
     ReductionError,
     ConfigError,
+    CoreError,
     ParallelError,
 )
 

@@ -48,6 +48,7 @@ def test_a_saved_run_reruns_to_the_same_table(
             "reduction": "none",
             "safety_only": False,
             "store": "flat",
+            "core": "auto",
             "workers": 1,
         },
     }

@@ -1,0 +1,358 @@
+"""The numpy core (`protocol.checker.frontier`) explores exactly what the Python core does.
+
+On every plain `System` model of the suite it supports (the bench's reference model, the
+SPIN twin of the election for N = 3..5 and its buggy variants, ring size, and small models
+that reach its corners: overflow, several outcomes merged per action, a module that has not
+started, 32-bit keys), both cores must give the same states in the same order (read through
+the system's tables: the numpy core interns values in another order, so the bytes may
+differ), the same parents, transitions, depth, terminal states, labels and discoveries with
+traces of the same length through the same states, under every state bound tried. What it
+does not support is refused naming the field, and ``auto`` then runs the Python core.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+import pytest
+
+from bench.checker import Flip
+from bench.checker import _property as bits_are_bits
+from bench.checker import _system as flip_ring
+from bench.spin.run import ours_model
+from protocol.automaton import Automaton, Event, Outcome, Outcomes, Receive, Send, Tick, stay
+from protocol.checker import Bounds, check, deadlock, explore
+from protocol.checker.bfs import Exploration
+from protocol.checker.frontier import CoreError, Frontier, refusal
+from protocol.checker.frontier_labels import ADAPT, Values
+from protocol.checker.model import OVERFLOW
+from protocol.checker.properties import Property, always, sometimes
+from protocol.network import Network, Overflow
+from protocol.slots import NOT_STARTED
+from protocol.system import System
+from protocol.topology import Port
+from protocol.view import View
+from sim.cli import main
+from specs.election import election_properties, election_system
+from specs.loop_models import LoopConfig
+from specs.registry import build
+from specs.ringsize import ringsize_properties, ringsize_system
+from specs.toys import ring
+
+SAFETY = [p for p in election_properties() if not p.kind.liveness]
+
+
+def states(exp: Exploration) -> list[Any]:
+    """Every state in id order, as its values (interned ids read through the tables)."""
+    return [_values(exp.model, key) for key in exp.graph.keys]
+
+
+def _values(system: Any, key: Any) -> Any:
+    if key == OVERFLOW:
+        return key
+    view = system.view(key)
+    rest = view.vec[system.n + system.channels :]
+    return view.modules, tuple(view.channel(c) for c in range(system.channels)), tuple(rest)
+
+
+def discoveries(exp: Exploration) -> dict[str, tuple[str, list[Any] | None]]:
+    return {
+        name: (d.status, None if d.trace is None else [_values(exp.model, k) for k in d.trace.keys])
+        for name, d in exp.discoveries.items()
+    }
+
+
+def both(make: Any, props: list[Property], **options: Any) -> tuple[Exploration, Exploration]:
+    """The same exploration by each core (fresh systems: each interns its own values)."""
+    fast = explore(make(), props, core="numpy", **options)
+    slow = explore(make(), props, core="python", **options)
+    assert (fast.core, slow.core) == ("numpy", "python")
+    return fast, slow
+
+
+def assert_same(fast: Exploration, slow: Exploration) -> None:
+    assert len(fast.graph) == len(slow.graph)
+    assert (fast.transitions, fast.depth) == (slow.transitions, slow.depth)
+    assert (fast.complete, fast.stopped) == (slow.complete, slow.stopped)
+    assert states(fast) == states(slow)
+    assert list(fast.graph.parent) == list(slow.graph.parent)
+    assert fast.terminal == slow.terminal
+    assert fast.labels == slow.labels
+    assert list(fast.discoveries) == list(slow.discoveries)  # found in the same order
+    assert discoveries(fast) == discoveries(slow)
+
+
+# -- models that reach the corners of the vectorised steps ---------------------------------------
+class Coin(Automaton[int]):
+    """A tick moves on and sends heads or tails (two outcomes): on a full drop-on-full
+    channel both give the same key, which the action must count once."""
+
+    name = "coin"
+
+    def initial(self) -> int:
+        return 0
+
+    def step(self, state: int, event: Event) -> Outcomes[int]:
+        if isinstance(event, Tick):
+            nxt = (state + 1) % 3
+            half = Fraction(1, 2)
+            return (
+                Outcome(half, nxt, (Send(Port.BACK, "heads"),)),
+                Outcome(half, nxt, (Send(Port.BACK, "tails"),)),
+            )
+        if isinstance(event, Receive):
+            return stay(state if event.msg == "heads" else (state + 2) % 3)
+        return stay(state)
+
+
+def coin_ring() -> System:
+    return System(ring(3), Coin(), network=Network(capacity=1, overflow=Overflow.DROP))
+
+
+def overflowing_ring() -> System:
+    """Flip with capacity 1 and overflow FAIL: a second tick overfills (the key OVERFLOW)."""
+    return System(ring(3), Flip(), network=Network(capacity=1))
+
+
+def asleep_ring() -> System:
+    """Module 0 has not started: the first delivery to it starts it (the system's own slow
+    path, which the numpy core hands such runs to)."""
+    return System(
+        ring(3),
+        Flip(),
+        network=Network(capacity=1, overflow=Overflow.DROP),
+        initial=[[NOT_STARTED, (0, 0), (1, 0)]],
+    )
+
+
+def wide_ring() -> System:
+    return System(ring(3), Flip(), network=Network(capacity=2, overflow=Overflow.DROP), wide=True)
+
+
+MODELS = {
+    "reference ring of 4": (lambda: flip_ring(4), [bits_are_bits()]),
+    "election twin N=3": (lambda: ours_model(3, 3), SAFETY),
+    "election twin N=4 ids 1..2": (lambda: ours_model(4, 2), SAFETY),
+    "election twin N=4": (lambda: ours_model(4, 4), SAFETY),
+    "election twin N=5 ids 1..2": (lambda: ours_model(5, 2), SAFETY),
+    "no clash bit N=4": (lambda: ours_model(4, 4, "no-clash-bit"), SAFETY),
+    "hop size minus one N=4": (lambda: ours_model(4, 2, "hop-size-minus-one"), SAFETY),
+    "hop size plus one N=3": (lambda: ours_model(3, 3, "hop-size-plus-one"), SAFETY),
+    "ring size N=3": (lambda: ringsize_system(3, 2), ringsize_properties(3)),
+    "ring size N=4": (lambda: ringsize_system(4, 2), ringsize_properties(4)),
+    "coin ring": (coin_ring, [sometimes("all at 2", lambda v: v.modules == (2, 2, 2))]),
+    "overflowing ring": (overflowing_ring, [bits_are_bits(), deadlock("stuck")]),
+    "ring with a sleeper": (
+        asleep_ring,
+        [always("awake bits", lambda v: all(s is NOT_STARTED or s[0] < 2 for s in v.modules))],
+    ),
+    "32-bit keys": (wide_ring, [bits_are_bits()]),
+}
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_both_cores_find_the_same_states_transitions_and_verdicts(name: str) -> None:
+    make, props = MODELS[name]
+    safety = [p for p in props if not p.kind.liveness]
+    fast, slow = both(make, safety)
+    assert_same(fast, slow)
+
+
+@pytest.mark.long
+@pytest.mark.parametrize(
+    "make", [lambda: flip_ring(5), lambda: ours_model(5, 5)], ids=["reference", "election N=5"]
+)
+def test_both_cores_agree_on_the_benchmark_models(make: Any) -> None:
+    props = [bits_are_bits()] if make().n == 5 and isinstance(make().automaton, Flip) else SAFETY
+    assert_same(*both(make, props))
+
+
+def test_the_corner_models_reach_their_corners(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Not blind: the overflow is found, a coin's equal outcomes are counted once, and the
+    sleeper's runs go to the system's own next keys."""
+    fast, _ = both(overflowing_ring, [bits_are_bits()])
+    assert fast.discoveries["channel capacity"].status == "violated"
+    assert fast.graph.index.get(OVERFLOW) is not None
+    system = coin_ring()
+    coin = explore(system, [], core="numpy")
+    keys = list(coin.graph.keys)
+    merged = sum(sum(len(b) for _, b in system.successors(k)) for k in keys)
+    # Two outcomes per tick of each of the 3 modules, one per delivery.
+    unmerged = sum(6 + sum(int(c != 0) for c in system.decode(k)[3:9]) for k in keys)
+    assert coin.transitions == merged < unmerged
+    slow: list[int] = []
+    original = Frontier._slow
+
+    def spy(self: Frontier, i: int, end: int) -> Any:
+        slow.append(i)
+        return original(self, i, end)
+
+    monkeypatch.setattr(Frontier, "_slow", spy)
+    assert_same(*both(asleep_ring, []))
+    assert slow
+
+
+@pytest.mark.parametrize("bound", [1, 2, 5, 17, 100, 1000, 4000, 9000, 20_000])
+def test_a_state_bound_stops_both_cores_before_the_same_state(bound: int) -> None:
+    fast, slow = both(lambda: ours_model(4, 4), SAFETY, bounds=Bounds(max_states=bound))
+    assert_same(fast, slow)
+    assert len(fast.graph) >= min(bound, 47_617)
+    assert fast.complete == (bound > 47_617)
+
+
+@pytest.mark.parametrize("depth", [1, 3, 10, 30])
+def test_a_depth_bound_stops_both_cores_at_the_same_level(depth: int) -> None:
+    assert_same(*both(lambda: flip_ring(4), [bits_are_bits()], bounds=Bounds(max_depth=depth)))
+
+
+@pytest.mark.parametrize(
+    ("variant", "n", "k", "name", "steps"),
+    [
+        ("no-clash-bit", 3, 3, "at most one leader", 7),
+        ("no-clash-bit", 4, 2, "at most one leader", 10),
+        ("no-clash-bit", 5, 2, "at most one leader", 14),
+        ("hop-size-minus-one", 4, 2, "ends with one leader who knows it", 10),
+        ("hop-size-minus-one", 5, 2, "ends with one leader who knows it", 15),
+    ],
+)
+def test_buggy_elections_are_caught_with_shortest_traces_by_both_cores(
+    variant: str, n: int, k: int, name: str, steps: int
+) -> None:
+    found = {}
+    for core in ("numpy", "python"):
+        result = check(ours_model(n, k, variant), SAFETY, core=core)
+        d = result.discoveries[name]
+        assert d.status == "violated" and d.trace is not None
+        found[core] = (len(d.trace), result.states, result.transitions)
+    assert found["numpy"] == found["python"] and found["numpy"][0] == steps
+    if name == "at most one leader":  # shortest: one step less finds nothing
+        short = check(
+            ours_model(n, k, variant),
+            [p for p in SAFETY if p.name == name],
+            core="numpy",
+            bounds=Bounds(max_depth=steps - 1),
+        )
+        assert short.discoveries[name].status == "unknown"
+
+
+def test_the_correct_twin_keeps_one_leader_on_both_cores() -> None:
+    for core in ("numpy", "python"):
+        result = check(ours_model(4, 4), SAFETY, core=core)
+        assert result.discoveries["at most one leader"].status == "holds"
+
+
+# -- properties decided a batch at a time --------------------------------------------------------
+def _rows(system: System) -> np.ndarray[Any, Any]:
+    """The reachable states of ``system`` as rows of slots."""
+    keys = [k for k in explore(system, [], core="python").graph.keys if isinstance(k, bytes)]
+    return np.frombuffer(b"".join(keys), dtype="<u2").reshape(len(keys), -1)
+
+
+def _one_by_one(system: System, prop: Property, rows: np.ndarray[Any, Any]) -> list[bool]:
+    return [bool(prop.predicate(View(system, row))) for row in rows.tolist()]
+
+
+@pytest.mark.parametrize(
+    "prop",
+    [
+        bits_are_bits(),
+        always(
+            "module 0 flipped or its channel full",
+            lambda v: v.modules[0][0] == 0 or bool(v.channel(1)),
+        ),
+        always("raw slots", lambda v: v.vec[0] != v.vec[3]),
+        always("channels", lambda v: len(v.in_flight()) < 4),
+        always("nothing", lambda v: True),
+    ],
+    ids=["modules", "what it reads depends on the state", "vec", "in flight", "nothing"],
+)
+def test_traced_values_equal_the_predicate_on_every_state(prop: Property) -> None:
+    system = flip_ring(4)
+    rows = _rows(system)
+    values = Values(prop, system, lambda vec: View(system, vec), traced=True)
+    got = np.concatenate([values.of(rows[a : a + 1000]) for a in range(0, len(rows), 1000)])
+    assert got.tolist() == _one_by_one(system, prop, rows)
+
+
+def test_a_property_of_the_modules_runs_once_per_combination_of_their_states() -> None:
+    system = flip_ring(4)
+    rows = _rows(system)
+    values = Values(bits_are_bits(), system, lambda vec: View(system, vec), traced=True)
+    values.of(rows)
+    assert len(rows) == 20_736 and values.evaluated <= 4**4 + 1  # (bit, last) per module
+
+
+def test_a_property_that_reads_everything_drops_its_table() -> None:
+    system = flip_ring(4)
+    rows = _rows(system)
+    raw = always("raw slots", lambda v: sum(v.vec) >= 0)
+    values = Values(raw, system, lambda vec: View(system, vec), traced=True)
+    assert values.of(rows[: 2 * ADAPT]).all() and not values.traced
+    assert values.of(rows[2 * ADAPT :]).all() and values.evaluated == len(rows)
+
+
+# -- what it does not support: refused naming the field, or the Python core under auto -----------
+def _loop() -> System:
+    return build("loop", LoopConfig(modules=3)).system
+
+
+LIVE = election_properties()
+BITS = [bits_are_bits()]
+REFUSED: dict[str, tuple[Any, list[Property], dict[str, Any], str]] = {
+    "object store": (lambda: flip_ring(3), BITS, {"store": "object"}, "`store` flat"),
+    "symmetry": (lambda: flip_ring(3), BITS, {"symmetry": True}, "`symmetry`"),
+    "reduction": (lambda: ours_model(3, 3), SAFETY, {"reduction": "por"}, "`reduction`"),
+    "liveness": (lambda: ours_model(3, 3), LIVE, {}, "liveness properties"),
+    "an abstraction map": (lambda: election_system(3), SAFETY, {}, "Abstracted changes them"),
+    "interleaved starts": (lambda: ours_model(3, 3, interleaved=True), SAFETY, {}, "`startup`"),
+    "loop detection (timed, oracle)": (_loop, [], {}, "OracleSystem changes them"),
+    "a timed network": (
+        lambda: System(ring(3), Flip(), network=Network(capacity=1, deadline=1)),
+        BITS,
+        {},
+        "untimed `network`",
+    ),
+    "workers": (lambda: flip_ring(3), BITS, {"workers": 2}, "`workers` must be 1"),
+}
+
+
+@pytest.mark.parametrize("case", list(REFUSED))
+def test_what_the_numpy_core_cannot_explore_is_refused_naming_the_field(case: str) -> None:
+    make, props, options, said = REFUSED[case]
+    with pytest.raises(CoreError, match=said):
+        check(make(), props, core="numpy", **options)
+    if "workers" not in options:  # auto takes the Python core, with the same result
+        bound = Bounds(max_states=3000)
+        auto = check(make(), props, core="auto", bounds=bound, **options)
+        plain = check(make(), props, core="python", bounds=bound, **options)
+        assert auto.exploration is not None and auto.exploration.core == "python"
+        assert (auto.states, auto.transitions) == (plain.states, plain.transitions)
+
+
+def test_the_refusal_of_a_model_that_is_no_system_and_of_the_full_path() -> None:
+    from tests.quality.graphs import GraphModel, sure
+
+    def why(model: Any, *, fast: bool = True) -> str | None:
+        return refusal(model, store="flat", symmetry=False, reduction=False, edges=False, fast=fast)
+
+    assert "not a GraphModel" in str(why(GraphModel({0: [("a", None, sure(1))]})))
+    assert "fast=False" in str(why(flip_ring(3), fast=False))
+    assert why(flip_ring(3)) is None
+    with pytest.raises(CoreError, match="`core` must be one of auto, python, numpy"):
+        explore(flip_ring(3), core="gpu")
+
+
+def test_auto_takes_the_numpy_core_where_it_applies() -> None:
+    assert explore(flip_ring(3), [bits_are_bits()]).core == "numpy"
+    assert explore(flip_ring(3), [bits_are_bits()], edges=True).core == "python"
+
+
+def test_the_cli_refuses_the_numpy_core_in_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["check", "election", "-n", "3", "--core", "numpy"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "--core numpy" in err, err
+    code = main(["check", "ringsize", "-n", "3", "--core", "numpy", "--safety-only"])
+    out = capsys.readouterr().out
+    assert code == 0 and "complete" in out
