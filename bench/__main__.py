@@ -8,6 +8,7 @@ import sys
 BENCHMARKS: dict[str, str] = {
     "topologies": "bench.topologies",
     "checker": "bench.checker",
+    "core": "bench.core",
     "loop": "bench.loop",
     "election": "bench.election",
     "por": "bench.por",

@@ -3,12 +3,13 @@ reference model of a quarter of a million states, against a hand-written minimal
 same model in the same run; and the symmetry reduction factor on rings of 4 to 8 modules.
 
 The two state stores (issue 15, `protocol.checker.store`) are measured side by side in the
-same run: states/s (wall clock and CPU time of the exploration, each in a fresh process; the
-medians of `PAIRS` interleaved rounds, and the ratio flat/object within each round: its
-median, min and max), bytes per state as
-the store accounts them (``sys.getsizeof`` of its structures), as tracemalloc sees the
-exploration's peak (everything allocated during it, the system's memo tables included), and
-as resident memory grows in a fresh process running one exploration.
+same run, both on the Python core (the numpy core, `bench.core`, takes the flat store only):
+states/s (wall clock and CPU time of the exploration, each in a fresh process; the medians
+of `PAIRS` interleaved rounds, and the ratio flat/object within each round: its median, min
+and max), bytes per state as the store accounts them (``sys.getsizeof`` of its
+structures), as tracemalloc sees the exploration's peak (everything allocated during it, the
+system's memo tables included), and as resident memory grows in a fresh process running one
+exploration.
 
 The reference model: a ring of 5 modules, each flipping a bit on every tick and sending it out
 of BACK (a capacity-1 channel that drops on full), storing the last bit it received. Every
@@ -96,7 +97,7 @@ def _timed(store: str) -> tuple[int, int, float, float, int]:
     """States, transitions, wall and CPU seconds, stored bytes of one exploration."""
     system, prop = _system(), _property()
     wall, cpu = time.perf_counter(), time.process_time()
-    exp = explore(system, [prop], store=store)
+    exp = explore(system, [prop], store=store, core="python")  # the cores: bench.core
     cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
     return len(exp.graph), exp.transitions, wall, cpu, exp.graph.stored_bytes()
 
@@ -124,7 +125,7 @@ def _traced(store: str) -> float:
     system, prop = _system(), _property()
     tracemalloc.start()
     try:
-        exp = explore(system, [prop], store=store)
+        exp = explore(system, [prop], store=store, core="python")
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
@@ -141,7 +142,7 @@ def kb(field):  # VmRSS: now; VmHWM: the peak of this process (ru_maxrss survive
     return int(next(x for x in lines if x.startswith(field)).split()[1])
 system, prop = _system(), _property()
 before = kb("VmRSS")
-exp = explore(system, [prop], store=sys.argv[1])
+exp = explore(system, [prop], store=sys.argv[1], core="python")
 print((kb("VmHWM") - before) * 1024 / len(exp.graph))
 """
 

@@ -167,6 +167,26 @@ def _words(rows: npt.NDArray[Any]) -> list[npt.NDArray[np.uint64]]:
     return words
 
 
+def _first_of_each(key: npt.NDArray[np.uint64], groups: bool) -> tuple[Ints, Ints]:
+    """The first index of each distinct value of ``key`` (ascending) and (``groups``) each
+    element's group, numbered by first occurrence: one unstable sort, the smallest index of
+    each run of equal values (several times faster than a stable sort)."""
+    order = np.argsort(key)
+    ranked = key[order]
+    starts = np.flatnonzero(np.concatenate(([True], ranked[1:] != ranked[:-1])))
+    first = np.minimum.reduceat(order, starts)
+    if not groups:
+        return np.sort(first).astype(np.int64), np.zeros(0, dtype=np.int64)
+    by_first = np.argsort(first)
+    number = np.empty_like(by_first)
+    number[by_first] = np.arange(by_first.size)
+    run = np.zeros(key.size, dtype=np.int64)
+    run[starts[1:]] = 1
+    inverse = np.empty(key.size, dtype=np.int64)
+    inverse[order] = number[np.cumsum(run)]
+    return first[by_first].astype(np.int64), inverse
+
+
 def distinct_rows(rows: npt.NDArray[Any], *, groups: bool = True) -> tuple[Ints, Ints]:
     """The first occurrence of each distinct row of ``rows`` (a 2-D array of non-negative
     integers), ascending, and (``groups``) for every row the number of its group, its
@@ -174,7 +194,7 @@ def distinct_rows(rows: npt.NDArray[Any], *, groups: bool = True) -> tuple[Ints,
 
     Rows are packed exactly into 64-bit words (`_words`); one word is sorted as is, several
     are mixed into one hash, and every row is checked against its group's first row (a
-    collision falls back to sorting the words)."""
+    collision falls back to numpy's exact `numpy.unique` over the words)."""
     count = rows.shape[0]
     none = np.zeros(0, dtype=np.int64)
     if not count:
@@ -183,20 +203,18 @@ def distinct_rows(rows: npt.NDArray[Any], *, groups: bool = True) -> tuple[Ints,
     if not words:  # every row the same
         return np.zeros(1, dtype=np.int64), np.zeros(count if groups else 0, dtype=np.int64)
     if len(words) == 1:
-        _, first, inverse = np.unique(words[0], return_index=True, return_inverse=True)
-    else:
-        mixed = words[0] * _MIX
-        for word in words[1:]:
-            mixed = (mixed ^ (mixed >> np.uint64(29))) * _MIX + word
-        _, first, inverse = np.unique(mixed, return_index=True, return_inverse=True)
-        rep = first[inverse.reshape(-1)]
-        if not all(bool(np.array_equal(word[rep], word)) for word in words):
-            _, first, inverse = np.unique(
-                np.stack(words, axis=1), axis=0, return_index=True, return_inverse=True
-            )
-    if not groups:
-        return np.sort(first).astype(np.int64), none
+        return _first_of_each(words[0], groups)
+    mixed = words[0] * _MIX
+    for word in words[1:]:
+        mixed = (mixed ^ (mixed >> np.uint64(29))) * _MIX + word
+    first, inverse = _first_of_each(mixed, True)
+    rep = first[inverse]
+    if all(bool(np.array_equal(word[rep], word)) for word in words):
+        return first, (inverse if groups else none)
+    _, first, inverse = np.unique(
+        np.stack(words, axis=1), axis=0, return_index=True, return_inverse=True
+    )
     order = np.argsort(first, kind="stable")  # groups numbered by first occurrence
-    rank = np.empty_like(order)
-    rank[order] = np.arange(order.size)
-    return first[order].astype(np.int64), rank[inverse.reshape(-1)].astype(np.int64)
+    number = np.empty_like(order)
+    number[order] = np.arange(order.size)
+    return first[order].astype(np.int64), (number[inverse.reshape(-1)] if groups else none)

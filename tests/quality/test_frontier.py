@@ -27,6 +27,7 @@ from protocol.checker import Bounds, check, deadlock, explore
 from protocol.checker.bfs import Exploration
 from protocol.checker.frontier import CoreError, Frontier, refusal
 from protocol.checker.frontier_labels import ADAPT, Values
+from protocol.checker.frontier_tables import distinct_rows
 from protocol.checker.model import OVERFLOW
 from protocol.checker.properties import Property, always, sometimes
 from protocol.network import Network, Overflow
@@ -356,3 +357,35 @@ def test_the_cli_refuses_the_numpy_core_in_one_line(capsys: pytest.CaptureFixtur
     code = main(["check", "ringsize", "-n", "3", "--core", "numpy", "--safety-only"])
     out = capsys.readouterr().out
     assert code == 0 and "complete" in out
+
+
+@pytest.mark.parametrize(("cols", "high"), [(1, 2), (3, 4), (5, 1), (20, 60_000), (40, 3)])
+def test_distinct_rows_are_numpys_unique_rows_in_order_of_first_occurrence(
+    cols: int, high: int
+) -> None:
+    rng = np.random.default_rng(cols)
+    rows = rng.integers(0, high, (5000, cols)).astype(np.uint16)
+    rows[4000:] = rows[:1000]  # repeats
+    first, groups = distinct_rows(rows)
+    _, expected = np.unique(rows, axis=0, return_index=True)
+    assert first.tolist() == sorted(expected.tolist())
+    assert np.array_equal(rows[first[groups]], rows)
+    assert np.array_equal(distinct_rows(rows, groups=False)[0], first)
+
+
+def test_distinct_rows_survive_a_hash_that_merges_everything(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Rows of several words are sorted by a hash of their words and checked against their
+    group's first row: with a hash that collides everywhere the exact fallback answers."""
+    import protocol.checker.frontier_tables as tables
+
+    rows = np.random.default_rng(7).integers(0, 60_000, (300, 12)).astype(np.uint16)
+    rows[200:] = rows[:100]
+    rows[:, 8:] = 5  # the last word is the same in every row: with _MIX = 0, so is the hash
+    exact = distinct_rows(rows)
+    monkeypatch.setattr(tables, "_MIX", np.uint64(0))
+    assert len(tables._words(rows)) == 3
+    collided = distinct_rows(rows)
+    assert [a.tolist() for a in collided] == [a.tolist() for a in exact]
+    assert exact[0].tolist() == list(range(200))
