@@ -190,6 +190,7 @@ class Worker:
         self.next_keys: Callable[[Key], list[Key] | None] = model.next_keys  # type: ignore[attr-defined]
         self.canon: Callable[[Key], Key] | None = symmetry.canonical if symmetry else None
         self.tables: dict[int, str] = {}
+        self.home = os.getppid()
         self.by_name: dict[str, Table] = {}
 
     # -- interned tables -------------------------------------------------------------------
@@ -229,6 +230,8 @@ class Worker:
                     self.ctl.send([self._state(local) for local in msg[1]])
                 else:
                     return
+        except EOFError:  # the coordinator is gone
+            return
         except BaseException as err:
             try:
                 self.ctl.send(("error", err))
@@ -308,6 +311,8 @@ class Worker:
             if self.stop.value:
                 aborted = True
                 break
+            if os.getppid() != self.home:  # the coordinator is gone: so is the search
+                os._exit(1)
             keys = self.store.keys_between(start, min(hi, start + CHUNK))
             for s, key in enumerate(keys, start):
                 if key == OVERFLOW:

@@ -1,0 +1,280 @@
+"""The parallel breadth-first search (`protocol.checker.parallel`) finds what the serial one does.
+
+On models of the suite (the bench reference model's ring of bit flippers, Itai-Rodeh election
+N = 3 and 4, with rotations too, loop detection on chains and a ring) the states, transitions,
+depth and verdicts of ``check(..., workers=K)`` equal the serial search's; known-buggy variants
+are caught with a counterexample of the serial one's length, which is a real run of the model
+ending in a violating state and is shortest (the serial search bounded one step short of it
+finds nothing). Bounds stop it as they stop the serial search; a worker that dies or fails
+stops it with a clear error; the command line takes ``--workers`` and refuses bad values.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from bench.checker import _property, _system
+from protocol.checker import Bounds, Kind, Property, Result, always, check, explore
+from protocol.checker.parallel import (
+    ParallelError,
+    WorkerError,
+    explore_parallel,
+    refusal,
+)
+from protocol.checker.partition import owners
+from protocol.checker.trace import Trace
+from protocol.guard import Interrupted
+from protocol.system import System
+from sim.cli import main
+from specs.commands import check as check_command
+from specs.commands.models import build_model
+
+SAFE = [
+    "election -n 3",
+    "election -n 4",
+    "election -n 4 --symmetry",
+    "loop -n 4",  # a chain
+    "loop -n 3 --changes 1",
+    "loop -n 3 --topology 0.B-1.F,1.B-2.F,2.B-0.F",  # a ring
+]
+
+BUGGY = [
+    "election -n 3 --variant no-clash-bit",  # two leaders
+    "election -n 3 --variant no-rounds-non-fifo",
+    "mutex --variant naive",  # both in the critical section
+    "loop -n 4 --changes 0 --variant wrong-port",  # a false loop
+    "loop -n 3 --changes 0 --variant short-timeout",
+    "loop -n 3 --changes 0 --variant wrong-reset",
+]
+
+
+def build(argv: str) -> tuple[System, list[Property], bool]:
+    """The model ``rolltrack check ARGV`` builds, its safety properties, and ``--symmetry``."""
+    parser = argparse.ArgumentParser()
+    check_command.register(parser.add_subparsers(dest="command"))
+    words = argv.split()
+    if "--topology" in words:
+        at = words.index("--topology") + 1
+        words[at] = words[at].replace(",", " ")
+    args = parser.parse_args(["check", *words])
+    built = build_model(args)
+    safety = [p for p in built.properties if not p.kind.liveness]
+    return built.system, safety, bool(getattr(args, "symmetry", False))
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def summary(result: Result) -> tuple[object, ...]:
+    verdicts = {
+        name: (d.kind, d.status, d.detail, None if d.trace is None else len(d.trace))
+        for name, d in result.discoveries.items()
+    }
+    return result.states, result.transitions, result.depth, result.complete, verdicts
+
+
+def assert_real(system: System, trace: Trace, prop: Property | None) -> None:
+    """``trace`` is a run of ``system`` from an initial state, ending where ``prop`` fails."""
+    initial = {key for _, key in system.initial()}
+    assert trace.steps[0].key in initial
+    for before, after in zip(trace.steps, trace.steps[1:], strict=False):
+        assert after.action is not None
+        nexts = [k for a, bs in system.successors(before.key) if a == after.action for _, k in bs]
+        assert after.key in nexts
+    if prop is not None and prop.kind is Kind.ALWAYS:
+        assert not prop(system.view(trace.steps[-1].key))
+
+
+@pytest.mark.parametrize("argv", SAFE)
+def test_the_parallel_search_finds_what_the_serial_one_does(argv: str) -> None:
+    system, props, sym = build(argv)
+    serial = summary(check(system, props, symmetry=sym))
+    for workers in (2, 3):
+        system, props, sym = build(argv)
+        assert summary(check(system, props, symmetry=sym, workers=workers)) == serial, workers
+
+
+def test_the_reference_model_is_partitioned_and_counted_alike() -> None:
+    """The bench's reference model (its ring of 4: 12^4 states): equal counts, and both
+    workers own about half of the states."""
+    exp = explore(_system(4), [_property()])
+    run_ = explore_parallel(_system(4), [_property()], workers=2)
+    assert (run_.states, run_.transitions, run_.depth, run_.complete) == (
+        len(exp.graph),
+        exp.transitions,
+        exp.depth,
+        True,
+    )
+    assert run_.states == 12**4 and sum(run_.per_worker) == run_.states
+    assert min(run_.per_worker) > 0.4 * run_.states
+    shm = explore_parallel(_system(4), [_property()], workers=2, transport="shm")
+    assert (shm.states, shm.transitions, shm.depth) == (run_.states, run_.transitions, run_.depth)
+
+
+def test_owners_use_the_top_of_the_hash() -> None:
+    """Owners spread over every worker and a store's home slots (the low bits of the same
+    hash) still spread within one worker's keys."""
+    keys = [i.to_bytes(4, "little") for i in range(4096)]
+    mine = owners(b"".join(keys), 4, 2)
+    assert {0, 1} == set(mine.tolist())
+    from protocol.checker.store import row_hash
+
+    low = {row_hash(k) & 1 for k, o in zip(keys, mine.tolist(), strict=True) if o == 0}
+    assert low == {0, 1}
+
+
+@pytest.mark.parametrize("argv", BUGGY)
+def test_a_buggy_variant_is_caught_with_a_shortest_counterexample(argv: str) -> None:
+    system, props, _ = build(argv)
+    serial = check(system, props)
+    system, props, _ = build(argv)
+    parallel = check(system, props, workers=2)
+    assert parallel.violations, f"{argv}: the bug went unnoticed"
+    assert summary(parallel) == summary(serial)
+    named = {p.name: p for p in props}
+    traced = [d for d in parallel.violations if d.trace is not None]
+    assert traced and all(d.kind is Kind.SOMETIMES for d in parallel.violations if not d.trace)
+    for d in traced:
+        assert d.trace is not None
+        assert_real(system, d.trace, named.get(d.name))
+        if d.kind is Kind.ALWAYS:  # one step short, the serial search finds no violation
+            short = check(system, props, bounds=Bounds(max_depth=len(d.trace) - 1))
+            assert short.discoveries[d.name].status != "violated"
+
+
+def test_max_states_and_max_depth_are_honoured() -> None:
+    system, props, _ = build("election -n 4")
+    capped = check(system, props, workers=2, bounds=Bounds(max_states=500))
+    assert (capped.states, capped.complete, capped.stopped) == (500, False, "max_states")
+    assert {d.status for d in capped.discoveries.values() if d.kind is Kind.ALWAYS} == {"unknown"}
+    deep = check(system, props, workers=2, bounds=Bounds(max_depth=6))
+    flat = check(system, props, bounds=Bounds(max_depth=6))
+    assert (deep.states, deep.depth, deep.stopped) == (flat.states, flat.depth, "max_depth")
+    quick = check(system, props, workers=2, bounds=Bounds(max_seconds=1e-9))
+    assert (quick.complete, quick.stopped) == (False, "max_seconds")
+    small = check(system, props, workers=2, bounds=Bounds(max_memory_mb=1))
+    assert (small.complete, small.stopped) == (False, "max_memory")
+
+
+class _Doomed:
+    """``next_keys`` of a system, but ``act`` is called first in a worker (not here)."""
+
+    def __init__(self, system: System, act: Any) -> None:
+        home, plain = os.getpid(), type(system).next_keys
+
+        def next_keys(self: System, key: bytes) -> list[Any] | None:
+            if os.getpid() != home:
+                act()
+            return plain(self, key)
+
+        system.__class__ = type("Doomed", (type(system),), {"next_keys": next_keys})
+        self.system = system
+
+
+def test_a_killed_worker_stops_the_search_with_a_clear_error() -> None:
+    system, props, _ = build("election -n 3")
+    doomed = _Doomed(system, lambda: os.kill(os.getpid(), signal.SIGKILL)).system
+    with pytest.raises(WorkerError, match=r"worker \d of 2 \(pid \d+\) was killed by signal 9"):
+        check(doomed, props, workers=2)
+
+
+def test_a_failing_worker_raises_its_error_here() -> None:
+    def fail() -> None:
+        raise ArithmeticError("boom in a worker")
+
+    system, props, _ = build("election -n 3")
+    with pytest.raises(ArithmeticError, match="boom in a worker"):
+        check(_Doomed(system, fail).system, props, workers=2)
+
+
+def test_ctrl_c_stops_every_worker_with_a_partial_result(tmp_path: Path) -> None:
+    once = tmp_path / "sent"
+    home = os.getpid()
+
+    def interrupt() -> None:
+        try:
+            os.close(os.open(once, os.O_CREAT | os.O_EXCL))
+        except FileExistsError:
+            return
+        os.kill(home, signal.SIGINT)
+
+    system, props, _ = build("election -n 4")
+    with pytest.raises(Interrupted) as stop:
+        check(_Doomed(system, interrupt).system, props, workers=2)
+    partial = stop.value.partial
+    assert isinstance(partial, Result) and partial.stopped == "interrupted"
+    assert partial.states < 20_392
+
+
+def test_unsupported_checks_are_refused_naming_the_field() -> None:
+    system, props, _ = build("election -n 3")
+    live = [*props, *(p for p in build_model_props("election -n 3") if p.kind.liveness)]
+    cases: list[tuple[dict[str, Any], str]] = [
+        ({"workers": 0}, r"`workers` must be 1\.\.64, got 0"),
+        ({"workers": 65}, r"`workers` must be 1\.\.64"),
+        ({"workers": 2, "reduction": "por"}, "`reduction`"),
+        ({"workers": 2, "store": "object"}, "`store`"),
+        ({"workers": 2, "edges": True}, "keeps no edges"),
+    ]
+    for options, said in cases:
+        with pytest.raises(ParallelError, match=said):
+            check(system, props, **options)
+    if any(p.kind.liveness for p in live):
+        with pytest.raises(ParallelError, match="liveness"):
+            check(system, live, workers=2)
+    assert refusal(system, props, workers=1) is None
+
+
+def build_model_props(argv: str) -> list[Property]:
+    parser = argparse.ArgumentParser()
+    check_command.register(parser.add_subparsers(dest="command"))
+    return list(build_model(parser.parse_args(["check", *argv.split()])).properties)
+
+
+def test_a_liveness_property_is_refused() -> None:
+    system, props, _ = build("loop -n 3")
+    live = [p for p in build_model_props("loop -n 3") if p.kind.liveness]
+    assert live
+    with pytest.raises(ParallelError, match=r"`workers` > 1 checks safety only.*`safety_only`"):
+        check(system, [*props, *live], workers=2)
+
+
+def test_the_cli_takes_workers_and_refuses_bad_values(capsys: pytest.CaptureFixture[str]) -> None:
+    tables = []
+    for workers in ("1", "2"):
+        code, out, _ = run(capsys, "check", "election", "-n", "3", "--workers", workers)
+        assert code == 0
+        tables.append([line for line in out.splitlines() if "states/s" not in line])
+    assert tables[0] == tables[1]
+    code, out, _ = run(
+        capsys, "check", "mutex", "--variant", "naive", "--safety-only", "--workers", "2"
+    )
+    assert code == 1 and "violated" in out
+    for bad, said in [
+        ("0", "--workers must be at least 1"),
+        ("99", "--workers must be at most 64"),
+        ("two", "--workers"),
+    ]:
+        code, _, err = run(capsys, "check", "election", "-n", "3", "--workers", bad)
+        assert code == 2 and said in err and err.count("\n") == 1
+    code, _, err = run(capsys, "check", "loop", "-n", "3", "--workers", "2")
+    assert code == 2 and "--safety-only" in err and err.count("\n") == 1
+    code, _, err = run(
+        capsys, "check", "election", "-n", "3", "--workers", "2", "--reduction", "por"
+    )
+    assert code == 2 and "--reduction" in err and err.count("\n") == 1
+
+
+def test_one_worker_is_the_serial_search() -> None:
+    system, props, _ = build("election -n 3")
+    result = check(system, [*props, always("true", lambda v: True)], workers=1)
+    assert result.exploration is not None  # the serial path, unchanged
