@@ -17,7 +17,7 @@ vector); any other model's views are evaluated state by state.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from typing import Any
 
 import numpy as np
@@ -28,7 +28,7 @@ from protocol.checker.properties import Property
 from protocol.topology import End, Topology
 from protocol.view import View, Viewed
 
-__all__ = ["Bools", "Traced", "Values"]
+__all__ = ["AUDIT", "Bools", "ReadsError", "Traced", "Values", "declared"]
 
 Bools = npt.NDArray[np.bool_]
 
@@ -97,10 +97,39 @@ predicate ran on more than half of them (it reads nearly everything, so states r
 what it read), the table is dropped and the predicate runs on plain views, state by state."""
 
 
+AUDIT = 2000
+"""States on which a property read through its declaration (`Values`) is also evaluated
+directly (then 1 in 97), so that a declaration that says too little is caught."""
+
+
+class ReadsError(ValueError):
+    """A property's `protocol.checker.properties.Reads` declaration says less than it reads."""
+
+
+def declared(prop: Property) -> tuple[bool, Callable[[Any], Hashable] | None]:
+    """Whether ``prop`` declares that it reads only the modules' states, and the projection
+    of one module's state it reads them through (None: it reads nothing); False when it
+    declares nothing or reads more (channels, messages, links, the environment)."""
+    reads = prop.reads
+    if reads is None or reads.messages is not None:
+        return False, None
+    if reads.channels or reads.topology or reads.environment:
+        return False, None
+    return True, reads.modules
+
+
 class Values:
     """The values of one property's predicate on rows of state vectors (see the module
     docstring); ``traced`` False (or a table that does not pay: `ADAPT`) evaluates
-    ``view(vec)`` (the model's view of a state vector) state by state instead."""
+    ``view(vec)`` (the model's view of a state vector) state by state instead.
+
+    A property that declares it reads only each module's state through a projection
+    (``reads=Reads(modules=f)``, as partial-order reduction uses it) is evaluated once per
+    distinct tuple of projections: a table from each local state id to the class of its
+    projection, built as the states table grows (``f`` runs once per local state). On the
+    first `AUDIT` states (then 1 in 97) the predicate runs on the state itself too, and a
+    difference raises `ReadsError`.
+    """
 
     def __init__(
         self,
@@ -116,6 +145,11 @@ class Values:
         """How many times the predicate ran."""
         self.seen = 0
         """How many states it was asked about."""
+        self.projected, self.projection = declared(prop) if traced else (False, None)
+        self.classes: dict[Hashable, int] = {}
+        self.class_of = np.zeros(16, dtype=np.int64)
+        self.classified = 0
+        self.answers: dict[bytes, bool] = {}
 
     def _evaluate(self, row: npt.NDArray[Any]) -> tuple[tuple[int, ...], bool]:
         self.evaluated += 1
@@ -134,11 +168,59 @@ class Values:
             return np.fromiter(
                 (bool(predicate(view(vec))) for vec in rows.tolist()), dtype=bool, count=count
             )
+        if self.projected:
+            return self._projected(rows)
         before = self.evaluated
         out = self._traced(rows)
         if self.seen >= ADAPT and self.evaluated - before > count // 2:
             self.traced, self.known = False, {}
         return out
+
+    def _projected(self, rows: npt.NDArray[Any]) -> Bools:
+        n, count = self.system.n, rows.shape[0]
+        if self.projection is None:
+            classes = np.zeros((count, 0), dtype=np.int64)
+        else:
+            sids = rows[:, :n].astype(np.int64)
+            self._classify(int(sids.max()) + 1 if count else 0)
+            classes = self.class_of[sids]
+        first, groups = distinct_rows(classes)
+        values = np.zeros(first.size, dtype=bool)
+        for g, f in enumerate(first.tolist()):
+            key = classes[f].tobytes()
+            found = self.answers.get(key)
+            if found is None:
+                found = self.answers[key] = self._direct(rows[f])
+            values[g] = found
+        out: Bools = values[groups]
+        start = self.seen - count
+        at = np.arange(start, start + count)
+        for k in np.flatnonzero((at < AUDIT) | (at % 97 == 0)).tolist():
+            if self._direct(rows[k]) != out[k]:
+                raise ReadsError(
+                    f"property {self.prop.name!r} reads more than its `reads` declares: two "
+                    "states alike in what it declares get different values (check it with "
+                    "`core` python, or declare what it reads)"
+                )
+        return out
+
+    def _direct(self, row: npt.NDArray[Any]) -> bool:
+        self.evaluated += 1
+        return bool(self.prop.predicate(View(self.system, row.tolist())))
+
+    def _classify(self, sids: int) -> None:
+        """Extend the table of projection classes to local state ids below ``sids``."""
+        if sids <= self.classified:
+            return
+        assert self.projection is not None
+        if sids > self.class_of.size:
+            grown = np.zeros(max(sids, 2 * self.class_of.size), dtype=np.int64)
+            grown[: self.classified] = self.class_of[: self.classified]
+            self.class_of = grown
+        values, classes, project = self.system.steps.states.values, self.classes, self.projection
+        for sid in range(self.classified, sids):
+            self.class_of[sid] = classes.setdefault(project(values[sid]), len(classes))
+        self.classified = sids
 
     def _traced(self, rows: npt.NDArray[Any]) -> Bools:
         out = np.zeros(rows.shape[0], dtype=bool)

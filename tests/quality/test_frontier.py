@@ -26,7 +26,7 @@ from protocol.automaton import Automaton, Event, Outcome, Outcomes, Receive, Sen
 from protocol.checker import Bounds, check, deadlock, explore
 from protocol.checker.bfs import Exploration
 from protocol.checker.frontier import CoreError, Frontier, refusal
-from protocol.checker.frontier_labels import ADAPT, Values
+from protocol.checker.frontier_labels import ADAPT, AUDIT, ReadsError, Values
 from protocol.checker.frontier_tables import distinct_rows
 from protocol.checker.model import OVERFLOW
 from protocol.checker.properties import Property, always, sometimes
@@ -36,7 +36,7 @@ from protocol.system import System
 from protocol.topology import Port
 from protocol.view import View
 from sim.cli import main
-from specs.election import election_properties, election_system
+from specs.election import LEADER_READS, election_properties, election_system, leaders
 from specs.loop_models import LoopConfig
 from specs.registry import build
 from specs.ringsize import ringsize_properties, ringsize_system
@@ -292,6 +292,31 @@ def test_a_property_that_reads_everything_drops_its_table() -> None:
     values = Values(raw, system, lambda vec: View(system, vec), traced=True)
     assert values.of(rows[: 2 * ADAPT]).all() and not values.traced
     assert values.of(rows[2 * ADAPT :]).all() and values.evaluated == len(rows)
+
+
+def test_a_property_declared_to_read_only_the_modules_runs_once_per_combination() -> None:
+    """ "at most one leader" declares it reads each module's leader bit: 2^4 combinations on
+    a ring of 4, plus the audit of the first states."""
+    system = ours_model(4, 4)
+    rows = _rows(system)
+    prop = next(p for p in SAFETY if p.name == "at most one leader")
+    values = Values(prop, system, lambda vec: View(system, vec), traced=True)
+    got = np.concatenate([values.of(rows[a : a + 5000]) for a in range(0, len(rows), 5000)])
+    assert got.tolist() == _one_by_one(system, prop, rows)
+    assert values.projected and len(values.answers) <= 2**4
+    assert values.evaluated <= 2**4 + AUDIT + len(rows) // 97 + 1 < len(rows) // 10
+
+
+def test_a_declaration_that_says_too_little_is_caught() -> None:
+    """A mutant: a property that also reads a channel but declares the leader bits only."""
+    wrong = sometimes(
+        "no leader and channel 1 empty",  # channel 1 is full in every initial state
+        lambda v: leaders(v) == 0 and not v.channel(1),
+        reads=LEADER_READS,
+    )
+    with pytest.raises(ReadsError, match="reads more than its `reads` declares"):
+        explore(ours_model(3, 3), [wrong], core="numpy")
+    assert explore(ours_model(3, 3), [wrong], core="python").discoveries
 
 
 # -- what it does not support: refused naming the field, or the Python core under auto -----------
