@@ -36,6 +36,7 @@ from __future__ import annotations
 
 from bisect import bisect_right
 from collections.abc import Callable
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -46,8 +47,9 @@ from protocol.checker.frontier_tables import Ints, LazyTable, Outcomes, distinct
 from protocol.checker.model import OVERFLOW, Key
 from protocol.checker.properties import Property
 from protocol.checker.store import FlatStore
+from protocol.interning import StepOut
 from protocol.network import Order, Startup
-from protocol.slots import EMPTY, NOT_STARTED_ID, RECEIVE, TICK
+from protocol.slots import CRASHED_ID, EMPTY, NOT_STARTED_ID, RECEIVE, START, TICK
 from protocol.view import View
 from protocol.wiring import StateLimitError
 
@@ -108,8 +110,6 @@ def refusal(
         return f"{no} needs a fifo `network` without loss or duplication"
     if net.timed:
         return f"{no} needs an untimed `network` (no deadline: the global tick is not vectorised)"
-    if model.startup is not Startup.TOGETHER:
-        return f"{no} needs modules started together (`startup` together)"
     if not model.environment.quiet:
         return f"{no} needs a quiet `environment` (no link changes, crashes, senses or commands)"
     if model.layout.sensor is not None:
@@ -128,11 +128,6 @@ def _system_view() -> Any:
     from protocol.system import System
 
     return System.view
-
-
-class _NotCoveredError(Exception):
-    """A run the arrays do not cover (a delivery to a module not running): the system's own
-    `next_keys` expands it."""
 
 
 class Frontier:
@@ -182,7 +177,9 @@ class Frontier:
         for (m, port), ch in system.wiring.routes.items():
             self.route[m, port] = layout.channel_slot(ch)
         self.ticking = system.ticks
-        self.actions = len(self.deliveries) + (self.n if self.ticking else 0)
+        self.starting = system.startup is Startup.INTERLEAVED
+        self.actions = len(self.deliveries) + self.n * (int(self.ticking) + int(self.starting))
+        self.start: int | None = None  # the group of a module's start (made when first met)
 
     # -- filling the tables from the system's own code ------------------------------------
     def _fits(self, value: int) -> int:
@@ -197,7 +194,23 @@ class Frontier:
         return int(mid) << 32 | self._fits(rest)
 
     def _group(self, sid: int, kind: int, arg: Any) -> int:
-        outs = self.system.steps.step(sid, kind, arg)
+        """The group of the outcomes of event ``kind`` with ``arg`` on local state ``sid``, as
+        the system takes it: a delivery to a crashed module only pops the channel, one to a
+        module not started starts it first (each start outcome, then each outcome of the
+        receive on it, their sends in that order: `protocol.transitions.Transitions._deliver`)."""
+        steps = self.system.steps
+        if kind == RECEIVE and sid == CRASHED_ID:
+            outs: tuple[StepOut, ...] = (StepOut(Fraction(1), CRASHED_ID, (), ()),)
+        elif kind == RECEIVE and sid == NOT_STARTED_ID:
+            outs = tuple(
+                StepOut(
+                    a.probability * b.probability, b.state, a.sends + b.sends, a.effects + b.effects
+                )
+                for a in steps.step(steps.initial_id, START, None)
+                for b in steps.step(a.state, RECEIVE, arg)
+            )
+        else:
+            outs = steps.step(sid, kind, arg)
         for o in outs:
             self._fits(o.state)
         return self.outcomes.add(outs)
@@ -222,10 +235,7 @@ class Frontier:
         store = self.store
         vectors = self.rows(i, end)
         overflow = store.get(OVERFLOW)
-        try:
-            cand, owner = self._successors(vectors)
-        except _NotCoveredError:
-            cand, owner = self._slow(i, end)
+        cand, owner = self._successors(vectors)
         per = np.bincount(owner, minlength=end - i)
         ends = np.cumsum(per)
         stuck = (np.flatnonzero(per == 0) + i).tolist()
@@ -298,25 +308,6 @@ class Frontier:
             self.store.truncate(j)  # keep only labelled states (their labels are trimmed
             raise  # by the explorer)
 
-    def _slow(self, i: int, end: int) -> tuple[npt.NDArray[Any], Ints]:
-        """The candidates of states ``i .. end - 1`` from the system's own `next_keys`."""
-        rows: list[npt.NDArray[Any]] = []
-        owner: list[int] = []
-        blank = np.zeros(self.slots + 1, dtype=self.dtype)
-        for s, key in enumerate(self.store.keys_between(i, end)):
-            if key == OVERFLOW:
-                continue
-            for nxt in self.system.next_keys(key):
-                if nxt == OVERFLOW:
-                    row = blank.copy()
-                    row[self.slots] = 1
-                else:
-                    row = np.append(np.frombuffer(nxt, dtype=self.dtype), 0).astype(self.dtype)
-                rows.append(row)
-                owner.append(s)
-        cand = np.array(rows, dtype=self.dtype).reshape(-1, self.slots + 1)
-        return cand, np.array(owner, dtype=np.int64)
-
     def _successors(self, vectors: npt.NDArray[Any]) -> tuple[npt.NDArray[Any], Ints]:
         """Every next state of each row, in the Python core's order, as rows of slots plus an
         overflow flag (1: the key is `OVERFLOW`, slots zero); the row each came from."""
@@ -332,8 +323,6 @@ class Frontier:
             if not rows.size:
                 continue
             sid = vectors[rows, m].astype(np.int64)
-            if (sid <= NOT_STARTED_ID).any():
-                raise _NotCoveredError
             popped = self.pops.get(cid[rows])
             mid, rest = popped >> 32, popped & 0xFFFFFFFF
             groups = self.receives[port].get(mid, sid)
@@ -348,6 +337,16 @@ class Frontier:
                 if not rows.size:
                     continue
                 groups = self.ticks.get(sid[rows])
+                self._outcomes(block[:, a], valid[:, a], rows, m, groups, a=a, extras=extras)
+        if self.starting:
+            for m in range(self.n):
+                a = len(self.deliveries) + self.n * int(self.ticking) + m
+                rows = np.flatnonzero(vectors[:, m] == NOT_STARTED_ID)
+                if not rows.size:
+                    continue
+                if self.start is None:
+                    self.start = self._group(self.system.steps.initial_id, START, None)
+                groups = np.full(rows.size, self.start, dtype=np.int64)
                 self._outcomes(block[:, a], valid[:, a], rows, m, groups, a=a, extras=extras)
         at = np.flatnonzero(valid.reshape(-1))
         cand = block.reshape(r * a_count, s + 1)[at]

@@ -25,7 +25,7 @@ from bench.spin.run import ours_model
 from protocol.automaton import Automaton, Event, Outcome, Outcomes, Receive, Send, Tick, stay
 from protocol.checker import Bounds, check, deadlock, explore
 from protocol.checker.bfs import Exploration
-from protocol.checker.frontier import CoreError, Frontier, refusal
+from protocol.checker.frontier import CoreError, refusal
 from protocol.checker.frontier_labels import ADAPT, AUDIT, ReadsError, Values
 from protocol.checker.frontier_tables import distinct_rows
 from protocol.checker.model import OVERFLOW
@@ -138,9 +138,21 @@ MODELS = {
     "election twin N=4 ids 1..2": (lambda: ours_model(4, 2), SAFETY),
     "election twin N=4": (lambda: ours_model(4, 4), SAFETY),
     "election twin N=5 ids 1..2": (lambda: ours_model(5, 2), SAFETY),
+    "election twin N=3, modules started one at a time": (
+        lambda: ours_model(3, 3, interleaved=True),
+        SAFETY,
+    ),
+    "election twin N=4 ids 1..2, started one at a time": (
+        lambda: ours_model(4, 2, interleaved=True),
+        SAFETY,
+    ),
     "no clash bit N=4": (lambda: ours_model(4, 4, "no-clash-bit"), SAFETY),
     "hop size minus one N=4": (lambda: ours_model(4, 2, "hop-size-minus-one"), SAFETY),
     "hop size plus one N=3": (lambda: ours_model(3, 3, "hop-size-plus-one"), SAFETY),
+    "no clash bit N=3, started one at a time": (
+        lambda: ours_model(3, 3, "no-clash-bit", interleaved=True),
+        SAFETY,
+    ),
     "ring size N=3": (lambda: ringsize_system(3, 2), ringsize_properties(3)),
     "ring size N=4": (lambda: ringsize_system(4, 2), ringsize_properties(4)),
     "coin ring": (coin_ring, [sometimes("all at 2", lambda v: v.modules == (2, 2, 2))]),
@@ -170,9 +182,9 @@ def test_both_cores_agree_on_the_benchmark_models(make: Any) -> None:
     assert_same(*both(make, props))
 
 
-def test_the_corner_models_reach_their_corners(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_corner_models_reach_their_corners() -> None:
     """Not blind: the overflow is found, a coin's equal outcomes are counted once, and the
-    sleeper's runs go to the system's own next keys."""
+    sleeper is woken by a delivery."""
     fast, _ = both(overflowing_ring, [bits_are_bits()])
     assert fast.discoveries["channel capacity"].status == "violated"
     assert fast.graph.index.get(OVERFLOW) is not None
@@ -183,16 +195,10 @@ def test_the_corner_models_reach_their_corners(monkeypatch: pytest.MonkeyPatch) 
     # Two outcomes per tick of each of the 3 modules, one per delivery.
     unmerged = sum(6 + sum(int(c != 0) for c in system.decode(k)[3:9]) for k in keys)
     assert coin.transitions == merged < unmerged
-    slow: list[int] = []
-    original = Frontier._slow
-
-    def spy(self: Frontier, i: int, end: int) -> Any:
-        slow.append(i)
-        return original(self, i, end)
-
-    monkeypatch.setattr(Frontier, "_slow", spy)
-    assert_same(*both(asleep_ring, []))
-    assert slow
+    fast, slow = both(asleep_ring, [])
+    assert_same(fast, slow)
+    woken = [k for k in fast.graph.keys if isinstance(k, bytes) and fast.model.decode(k)[0] > 1]
+    assert woken  # a delivery started module 0 (its start, then the receive)
 
 
 @pytest.mark.parametrize("bound", [1, 2, 5, 17, 100, 1000, 4000, 9000, 20_000])
@@ -332,7 +338,6 @@ REFUSED: dict[str, tuple[Any, list[Property], dict[str, Any], str]] = {
     "reduction": (lambda: ours_model(3, 3), SAFETY, {"reduction": "por"}, "`reduction`"),
     "liveness": (lambda: ours_model(3, 3), LIVE, {}, "liveness properties"),
     "an abstraction map": (lambda: election_system(3), SAFETY, {}, "Abstracted changes them"),
-    "interleaved starts": (lambda: ours_model(3, 3, interleaved=True), SAFETY, {}, "`startup`"),
     "loop detection (timed, oracle)": (_loop, [], {}, "OracleSystem changes them"),
     "a timed network": (
         lambda: System(ring(3), Flip(), network=Network(capacity=1, deadline=1)),
