@@ -22,6 +22,7 @@ ROWS = [
     pytest.param(5, True, 48_101, marks=pytest.mark.slow),
     pytest.param(5, False, 159_494, marks=pytest.mark.slow),
     pytest.param(6, True, 683_787, marks=pytest.mark.long),
+    pytest.param(7, True, 9_669_599, marks=pytest.mark.long),  # about ten CPU minutes
 ]
 
 
