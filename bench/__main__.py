@@ -12,6 +12,7 @@ BENCHMARKS: dict[str, str] = {
     "loop": "bench.loop",
     "election": "bench.election",
     "por": "bench.por",
+    "parallel": "bench.parallel",
     "controller": "bench.controller",
     "sim": "bench.sim",
     "sim-program": "bench.sim_program",

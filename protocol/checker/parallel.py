@@ -27,6 +27,8 @@ import contextlib
 import multiprocessing
 import os
 import resource
+import signal
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -34,11 +36,12 @@ from fractions import Fraction
 from glob import glob
 from multiprocessing.connection import Connection, wait
 from multiprocessing.process import BaseProcess
+from types import FrameType
 from typing import Any, NoReturn
 
 from protocol.checker.bfs import Bounds, Discovery, Result
 from protocol.checker.model import Key, Model
-from protocol.checker.partition import TABLES, PipeExchange, ShmExchange, Worker
+from protocol.checker.partition import PHASES, TABLES, PipeExchange, ShmExchange, Worker
 from protocol.checker.properties import Kind, Property
 from protocol.checker.symmetry import Symmetry
 from protocol.checker.trace import Step, Trace, replay
@@ -96,6 +99,12 @@ class ParallelRun:
     """CPU time of the workers and this process during the search."""
     per_worker: list[int] = field(default_factory=list)
     """States each worker owns."""
+    phases: dict[str, float] = field(default_factory=dict)
+    """Wall seconds of the workers, summed, by `protocol.checker.partition.PHASES`."""
+    phases_cpu: dict[str, float] = field(default_factory=dict)
+    """CPU seconds of the workers, summed, by phase."""
+    asked: int = 0
+    """Values the workers asked this process to number (each a round trip)."""
 
 
 def refusal(
@@ -198,6 +207,7 @@ class _Search:
         self.rss = [0.0] * workers
         self.sizes = [0] * workers
         self.stopped: str | None = None
+        self.asked = 0  # values the workers asked for
         self.prefix = f"rt{os.getpid()}_"
         guard = current()
         limits = [bounds.max_memory_mb, guard.max_memory_mb if guard else None]
@@ -301,20 +311,32 @@ class _Search:
         by_conn = {conn: w for w, conn in enumerate(self.ctl)}
         by_sentinel = {proc.sentinel: w for w, proc in enumerate(self.procs)}
         while len(got) < self.k:
-            try:
-                ready = wait([*by_conn, *by_sentinel], timeout=WAIT)
+            try:  # a worker that has answered waits in silence (or exits, after "times")
+                pending: list[Connection | int] = [c for c, w in by_conn.items() if w not in got]
+                pending += [s for s, w in by_sentinel.items() if w not in got]
+                ready = wait(pending, timeout=WAIT)
                 for obj in ready:
                     if isinstance(obj, Connection):
                         self._receive(by_conn[obj], obj, kind, got)
                 for obj in ready:
-                    if isinstance(obj, int):
+                    if isinstance(obj, int) and by_sentinel[obj] not in got:
                         self._died(by_sentinel[obj], kind)
                 self._watch()
-            except KeyboardInterrupt:
-                interrupted()
-                self.stopped = "interrupted"
-                self.flag.value = 1
+            except KeyboardInterrupt:  # not in the main thread: no handler of ours
+                self._interrupt()
         return [got[w] for w in range(self.k)]
+
+    def _interrupt(self) -> None:
+        """Ctrl-C: every worker stops at its next look at the flag, the level is dropped,
+        and the search ends with what it has (a second Ctrl-C stops it at once)."""
+        if self.stopped == "interrupted":
+            raise KeyboardInterrupt
+        interrupted()
+        self.stopped = "interrupted"
+        self.flag.value = 1
+
+    def _on_sigint(self, signum: int, frame: FrameType | None) -> None:
+        self._interrupt()
 
     def _receive(
         self, w: int, conn: Connection, kind: str, got: dict[int, tuple[Any, ...]]
@@ -324,6 +346,7 @@ class _Search:
         except (EOFError, OSError):
             self._died(w, kind)
         if msg[0] == "intern":
+            self.asked += 1
             number = self.tables[msg[1]].id(msg[2])
             conn.send((number, self._sync(w)))
         elif msg[0] == "error":
@@ -383,6 +406,8 @@ class _Search:
         self.started = time.perf_counter()
         cpu = time.process_time(), resource.getrusage(resource.RUSAGE_CHILDREN)
         transitions = 0
+        mine = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGINT, self._on_sigint) if mine else None
         try:
             self._start()
             self._store_level(first=True)
@@ -398,9 +423,19 @@ class _Search:
                 transitions += self._store_level(first=False)
             discoveries = self._discoveries()
             self._send_all(lambda w: ("quit",))
+            phases = dict.fromkeys(PHASES, 0.0)
+            phases_cpu = dict.fromkeys(PHASES, 0.0)
+            for msg in self._gather("times"):
+                for name in PHASES:
+                    phases[name] += msg[1][name]
+                    phases_cpu[name] += msg[2][name]
             for proc in self.procs:
                 proc.join(5)
         finally:
+            if mine:
+                signal.signal(
+                    signal.SIGINT, signal.default_int_handler if previous is None else previous
+                )
             self._stop_workers()
         children = resource.getrusage(resource.RUSAGE_CHILDREN)
         spent = time.process_time() - cpu[0]
@@ -418,6 +453,9 @@ class _Search:
             stored_bytes=sum(self.sizes),
             cpu_seconds=spent,
             per_worker=list(self.counts),
+            phases=phases,
+            phases_cpu=phases_cpu,
+            asked=self.asked,
         )
         if self.stopped == "interrupted":
             raise Interrupted(run)

@@ -39,7 +39,7 @@ from protocol.checker.store import FlatStore, _row_hashes, _row_weights
 from protocol.checker.symmetry import Symmetry, SymmetryError
 from protocol.interning import Table
 
-__all__ = ["TABLES", "PipeExchange", "SharedTable", "ShmExchange", "Worker", "owners"]
+__all__ = ["PHASES", "TABLES", "PipeExchange", "SharedTable", "ShmExchange", "Worker", "owners"]
 
 CHUNK = 2048
 """States expanded between two looks at the stop flag."""
@@ -49,6 +49,12 @@ SYMMETRY_CHECKS = 2000
 
 TABLES = ("states", "messages", "contents")
 """The interned tables of a `protocol.interning.LocalSteps` that keys index."""
+
+PHASES = ("expand", "bucket", "swap", "merge", "wait", "label")
+"""Where a worker's wall time goes, level after level: expanding its frontier, bucketing
+the next keys, swapping buckets (waiting for the slowest peer included), deduplicating and
+storing, waiting for the coordinator's grant (for every other worker), evaluating
+properties."""
 
 _HEAD = struct.Struct("<qq")  # keys in the bucket, the parent of an overflow (-1: none)
 
@@ -149,10 +155,9 @@ class ShmExchange:
         for j, conn in self.peers.items():
             name, size = conn.recv()
             seg = shared_memory.SharedMemory(name=name)
-            _untrack(seg)
             got[j] = bytes(seg.buf[:size])  # type: ignore[index]
             seg.close()
-            seg.unlink()
+            seg.unlink()  # (3.11 tracks a segment it attaches: unlink() forgets it again)
         return got
 
 
@@ -191,6 +196,8 @@ class Worker:
         self.canon: Callable[[Key], Key] | None = symmetry.canonical if symmetry else None
         self.tables: dict[int, str] = {}
         self.home = os.getppid()
+        self.times = dict.fromkeys(PHASES, 0.0)  # wall seconds
+        self.cpu = dict.fromkeys(PHASES, 0.0)  # CPU seconds of this process
         self.by_name: dict[str, Table] = {}
 
     # -- interned tables -------------------------------------------------------------------
@@ -229,6 +236,7 @@ class Worker:
                 elif msg[0] == "path":
                     self.ctl.send([self._state(local) for local in msg[1]])
                 else:
+                    self.ctl.send(("times", self.times, self.cpu))
                     return
         except EOFError:  # the coordinator is gone
             return
@@ -261,10 +269,13 @@ class Worker:
         """Say how many states are new; keep as many as the coordinator allows, then say
         what the kept ones violate."""
         self.ctl.send(("stored", new, transitions, aborted, stuck, _rss()))
+        at = _now()
         keep, sync = self.ctl.recv()
         self.learn(sync)
         self.store.truncate(first + keep)
+        at = self._spent("wait", at)
         found = self._label(first, first + keep)
+        self._spent("label", at)
         self.frontier = (first, first + keep)
         self.ctl.send(("level", keep, found, self.store.stored_bytes(), _rss(), _cpu()))
 
@@ -307,6 +318,7 @@ class Worker:
         stuck: list[tuple[str, int]] = []
         lo, hi = self.frontier
         k, me, canon, next_keys = self.k, self.me, self.canon, self.next_keys
+        at = _now()
         for start in range(lo, hi, CHUNK):
             if self.stop.value:
                 aborted = True
@@ -326,12 +338,23 @@ class Worker:
                 transitions += len(nexts)
                 first.update(dict.fromkeys(map(canon, nexts) if canon else nexts, s * k + me))
         overflow = first.pop(OVERFLOW, -1)
+        at = self._spent("expand", at)
         out = self._buckets(first, overflow)
+        at = self._spent("bucket", at)
         got = self.exchange.swap({j: b for j, b in out.items() if j != me})
         got[me] = out[me]
+        at = self._spent("swap", at)
         before = len(self.store)
         new = self._merge([got[j] for j in range(k)])
+        self._spent("merge", at)
         self._report_stored(before, new, transitions, aborted=aborted, stuck=stuck)
+
+    def _spent(self, phase: str, since: tuple[float, float]) -> tuple[float, float]:
+        """Count the wall and CPU time since ``since`` to ``phase``; now."""
+        now = _now()
+        self.times[phase] += now[0] - since[0]
+        self.cpu[phase] += now[1] - since[1]
+        return now
 
     def _deadlocked(self, key: Key, gid: int, found: list[tuple[str, int]]) -> list[Any]:
         """The deadlock properties a state with no next key violates (not yet reported)."""
@@ -391,6 +414,10 @@ class Worker:
         if overflow >= 0 and store.get(OVERFLOW) is None:
             store.add(OVERFLOW, overflow)
         return len(store) - start
+
+
+def _now() -> tuple[float, float]:
+    return time.perf_counter(), time.process_time()
 
 
 def _rss() -> float:
