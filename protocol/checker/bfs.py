@@ -362,7 +362,9 @@ class _Run:
         # The numpy core (`protocol.checker.frontier`) expands runs as arrays.
         self.frontier: Frontier | None = None
         if numpy_core and self.flat is not None:
-            self.frontier = Frontier(model, self.flat, self.label, self.label_batch, self.terminal)
+            self.frontier = Frontier(
+                model, self.flat, self.label, self.label_batch, self.terminal, symmetry=symmetry
+            )
             self.chunk = FRONTIER_CHUNK
 
     def label(self, i: int, key: Key | None = None) -> None:
@@ -399,11 +401,22 @@ class _Run:
         for p, store in self.stores:
             store.append(bool(p.predicate(view)))
 
-    def label_batch(self, first: int, values: Callable[[Property], npt.NDArray[np.bool_]]) -> None:
-        """Label the states from ``first`` on at once (the numpy core's: flat keys, none
-        `OVERFLOW`, no symmetry), given each property's values on them, ``values(p)``: the
-        discoveries (in the order of their states) and labels `label` gives state by state."""
-        assert self.symmetry is None
+    def label_batch(
+        self,
+        first: int,
+        values: Callable[[Property], npt.NDArray[np.bool_]],
+        keys: Callable[[int], Key],
+        count: int,
+    ) -> None:
+        """Label the ``count`` states from ``first`` on at once (the numpy core's: flat keys,
+        none `OVERFLOW`), given each property's values on them, ``values(p)``, and the key of
+        the k-th, ``keys(k)``: the discoveries (in the order of their states), labels and
+        symmetry checks `label` gives state by state."""
+        if self.symmetry is not None:
+            for i in range(first, first + count):
+                if i < SYMMETRY_CHECKS or i % 97 == 0:
+                    key = keys(i - first)
+                    self._check_symmetric(key, self.model.view(key))
         found: list[tuple[int, int, Property]] = []
         for rank, p in enumerate(self.pending):
             hit = np.flatnonzero(values(p) != (p.kind is Kind.ALWAYS))
@@ -412,7 +425,7 @@ class _Run:
         for at, _, p in sorted(found, key=lambda f: (f[0], f[1])):
             self.pending = [q for q in self.pending if q is not p]
             status = "violated" if p.kind is Kind.ALWAYS else "witnessed"
-            trace = trace_to(self.model, self.graph, first + at, None)
+            trace = trace_to(self.model, self.graph, first + at, self.symmetry)
             self.discoveries[p.name] = Discovery(p.name, p.kind, status, trace)
         for p, store in self.stores:
             store.extend(values(p).astype(np.uint8).tobytes())

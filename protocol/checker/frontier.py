@@ -21,15 +21,19 @@ action, then outcome); the distinct ones are found with one sort (each row packe
 few 64-bit words as its values need), looked up in the store in one batch
 (`FlatStore.find_rows`) and the new ones added in the order of their first occurrence, so
 states get the ids, parents and labels of the Python core, and a ``max_states`` bound stops
-before the same state. Safety properties are decided on each new state by the explorer's own
-labelling (`protocol.checker.bfs`), as on the Python path.
+before the same state. Under a `protocol.checker.symmetry.Symmetry` each row is replaced by
+its smallest permuted vector, the permutations applied as column permutations
+(`protocol.checker.frontier_tables.Orbits`). Safety properties are decided a batch of new
+states at a time (`protocol.checker.frontier_labels`; the explorer records the discoveries,
+labels and symmetry checks, `protocol.checker.bfs`), as the Python path decides them.
 
 What it supports (`refusal` says why not, naming the field): a `System` whose successors are
 `System`'s own (no subclass changes them, no abstraction map), FIFO channels without loss or
-duplication (any capacity, either overflow), untimed, modules started together, a quiet
-environment, no sensed reading, the flat store, no symmetry, no partial-order reduction, and
-no edges (liveness needs them). Anything else runs on the Python core, chosen automatically
-by ``core="auto"``; ``core="numpy"`` refuses it in one line.
+duplication (any capacity, either overflow), untimed, modules started together or one at a
+time, a quiet environment (so links never change), no sensed reading, the flat store, no
+partial-order reduction, and no edges (liveness needs them). Anything else runs on the
+Python core, chosen automatically by ``core="auto"``; ``core="numpy"`` refuses it in one
+line.
 """
 
 from __future__ import annotations
@@ -43,10 +47,11 @@ import numpy as np
 import numpy.typing as npt
 
 from protocol.checker.frontier_labels import Bools, Values
-from protocol.checker.frontier_tables import Ints, LazyTable, Outcomes, distinct_rows
+from protocol.checker.frontier_tables import Ints, LazyTable, Orbits, Outcomes, distinct_rows
 from protocol.checker.model import OVERFLOW, Key
 from protocol.checker.properties import Property
 from protocol.checker.store import FlatStore
+from protocol.checker.symmetry import Symmetry
 from protocol.interning import StepOut
 from protocol.network import Order, Startup
 from protocol.slots import CRASHED_ID, EMPTY, NOT_STARTED_ID, RECEIVE, START, TICK
@@ -88,8 +93,6 @@ def refusal(
     no = "`core` numpy"
     if store != "flat":
         return f"{no} needs `store` flat, got {store!r}"
-    if symmetry:
-        return f"{no} takes no `symmetry` (rotations are not vectorised)"
     if reduction:
         return f"{no} takes no `reduction` (its proviso asks for one state at a time)"
     if edges:
@@ -144,10 +147,13 @@ class Frontier:
         system: Any,
         store: FlatStore,
         label: Callable[[int, Key], None],
-        label_batch: Callable[[int, Callable[[Property], Bools]], None],
+        label_batch: Callable[[int, Callable[[Property], Bools], Callable[[int], Key], int], None],
         terminal: list[int],
+        *,
+        symmetry: Symmetry | None = None,
     ) -> None:
         self.system, self.store, self.label, self.terminal = system, store, label, terminal
+        self.orbits = None if symmetry is None else Orbits(system, symmetry)
         self.label_batch = label_batch
         self.values: dict[int, Values] = {}
         self.traced = type(system).view is _system_view()
@@ -236,6 +242,8 @@ class Frontier:
         vectors = self.rows(i, end)
         overflow = store.get(OVERFLOW)
         cand, owner = self._successors(vectors)
+        if self.orbits is not None:
+            cand = self.orbits.canonical(cand)
         per = np.bincount(owner, minlength=end - i)
         ends = np.cumsum(per)
         stuck = (np.flatnonzero(per == 0) + i).tolist()
@@ -285,8 +293,12 @@ class Frontier:
             def values(prop: Property, vectors: npt.NDArray[Any] = vectors) -> Bools:
                 return self._values(prop).of(vectors)
 
+            def key(k: int, vectors: npt.NDArray[Any] = vectors) -> Key:
+                found: bytes = vectors[k].tobytes()
+                return found
+
             try:
-                self.label_batch(first_id, values)
+                self.label_batch(first_id, values, key, rows.size)
             except KeyboardInterrupt:
                 store.truncate(first_id)  # keep only labelled states (the explorer trims
                 raise  # their labels)

@@ -11,6 +11,7 @@ protocol step: the automaton runs only inside the system's code.
 - `LazyTable`: a dense 1-D or 2-D ``int64`` array (``MISS`` where unknown) that grows by
   doubling to the largest index asked for.
 - `distinct_rows`: the distinct rows of an array of ids, by one sort.
+- `Orbits`: a `protocol.checker.symmetry.Symmetry` as column permutations of rows.
 - `Outcomes`: the outcomes of the memoised steps met so far, one *group* per step: how many
   outcomes, and for each its next local state and its sends (port and message), padded
   with ``-1``.
@@ -26,7 +27,7 @@ import numpy.typing as npt
 
 from protocol.interning import StepOut
 
-__all__ = ["MISS", "Ints", "LazyTable", "Outcomes", "TableLimitError", "distinct_rows"]
+__all__ = ["MISS", "Ints", "LazyTable", "Orbits", "Outcomes", "TableLimitError", "distinct_rows"]
 
 Ints = npt.NDArray[np.int64]
 
@@ -218,3 +219,64 @@ def distinct_rows(rows: npt.NDArray[Any], *, groups: bool = True) -> tuple[Ints,
     number = np.empty_like(order)
     number[order] = np.arange(order.size)
     return first[order].astype(np.int64), (number[inverse.reshape(-1)] if groups else none)
+
+
+class Orbits:
+    """The canonical rows of a `protocol.checker.symmetry.Symmetry` (static links: every
+    automorphism is a permutation of the module and channel slots and fixes the rest), for
+    many rows at once: the smallest permuted vector, compared as tuples of ints as
+    `Symmetry.canonical` compares them."""
+
+    def __init__(self, system: Any, symmetry: Any) -> None:
+        if not system.wiring.static:
+            raise ValueError("rows are permuted by columns only when links never change")
+        self.moving = system.n + system.channels  # the slots a permutation moves
+        probe = list(range(system.layout.slots))
+        self.sources = np.array(
+            [symmetry.apply_vec(probe, g)[: self.moving] for g in range(symmetry.order)],
+            dtype=np.int64,
+        )
+        self.modules = system.n
+
+    def canonical(self, rows: npt.NDArray[Any]) -> npt.NDArray[Any]:
+        """``rows`` (slots, then any further columns, kept) with their moving slots replaced
+        by those of the smallest permuted vector of each."""
+        if self.sources.shape[0] == 1 or not rows.shape[0]:
+            return rows
+        n, moving = self.modules, self.moving
+        bits = [
+            max(1, int(rows[:, :n].max()).bit_length()),
+            max(1, int(rows[:, n:moving].max()).bit_length()) if moving > n else 1,
+        ]
+        widths = [bits[0]] * n + [bits[1]] * (moving - n)
+        best = self._packed(rows, self.sources[0], widths)
+        choice = np.zeros(rows.shape[0], dtype=np.int64)
+        for g in range(1, self.sources.shape[0]):
+            words = self._packed(rows, self.sources[g], widths)
+            less = np.zeros(rows.shape[0], dtype=bool)
+            equal = np.ones(rows.shape[0], dtype=bool)
+            for mine, theirs in zip(words, best, strict=True):
+                less |= equal & (mine < theirs)
+                equal &= mine == theirs
+            choice[less] = g
+            best = [np.where(less, a, b) for a, b in zip(words, best, strict=True)]
+        out = rows.copy()
+        out[:, :moving] = rows[np.arange(rows.shape[0])[:, None], self.sources[choice]]
+        return out
+
+    @staticmethod
+    def _packed(
+        rows: npt.NDArray[Any], source: Ints, widths: list[int]
+    ) -> list[npt.NDArray[np.uint64]]:
+        """The permuted rows' slots packed into 64-bit words, the first slot highest, so that
+        comparing the words in order compares the vectors lexicographically."""
+        words: list[npt.NDArray[np.uint64]] = []
+        used = 64
+        for position, column in enumerate(source.tolist()):
+            width = widths[position]
+            if used + width > 64:
+                words.append(np.zeros(rows.shape[0], dtype=np.uint64))
+                used = 0
+            words[-1] = (words[-1] << np.uint64(width)) | rows[:, column].astype(np.uint64)
+            used += width
+        return words

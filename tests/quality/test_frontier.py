@@ -12,6 +12,7 @@ does not support is refused naming the field, and ``auto`` then runs the Python 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from fractions import Fraction
 from typing import Any
 
@@ -23,7 +24,7 @@ from bench.checker import _property as bits_are_bits
 from bench.checker import _system as flip_ring
 from bench.spin.run import ours_model
 from protocol.automaton import Automaton, Event, Outcome, Outcomes, Receive, Send, Tick, stay
-from protocol.checker import Bounds, check, deadlock, explore
+from protocol.checker import Bounds, Symmetry, check, deadlock, explore
 from protocol.checker.bfs import Exploration
 from protocol.checker.frontier import CoreError, refusal
 from protocol.checker.frontier_labels import ADAPT, AUDIT, ReadsError, Values
@@ -197,8 +198,61 @@ def test_the_corner_models_reach_their_corners() -> None:
     assert coin.transitions == merged < unmerged
     fast, slow = both(asleep_ring, [])
     assert_same(fast, slow)
-    woken = [k for k in fast.graph.keys if isinstance(k, bytes) and fast.model.decode(k)[0] > 1]
+    sleeper = asleep_ring()
+    woken = [k for k in fast.graph.keys if isinstance(k, bytes) and sleeper.decode(k)[0] > 1]
     assert woken  # a delivery started module 0 (its start, then the receive)
+
+
+def orbits(exp: Exploration) -> list[frozenset[Any]]:
+    """Every state in id order as its orbit under the symmetry (the cores may pick other
+    representatives: the smallest vector of ids, interned in another order)."""
+    sym = exp.symmetry
+    assert sym is not None
+    return [
+        frozenset(_values(exp.model, sym.apply(k, g)) for g in range(sym.order))
+        for k in exp.graph.keys
+    ]
+
+
+SYMMETRIC: dict[str, tuple[Callable[[], System], list[Property]]] = {
+    "reference ring of 4": (lambda: flip_ring(4), [bits_are_bits()]),
+    "election twin N=4": (lambda: ours_model(4, 4), SAFETY),
+    "election twin N=5 ids 1..2": (lambda: ours_model(5, 2), SAFETY),
+    "no clash bit N=4 ids 1..2": (lambda: ours_model(4, 2, "no-clash-bit"), SAFETY),
+    "ring size N=4": (lambda: ringsize_system(4, 2), ringsize_properties(4)),
+}
+
+
+@pytest.mark.parametrize("name", list(SYMMETRIC))
+def test_both_cores_agree_under_rotations(name: str) -> None:
+    """Symmetry as column permutations: the same orbits in the same order, counts, parents,
+    verdicts and trace lengths (traces replay on the real model)."""
+    make, props = SYMMETRIC[name]
+    safety = [p for p in props if not p.kind.liveness]
+    one, other = make(), make()
+    fast = explore(one, safety, core="numpy", symmetry=Symmetry(one))
+    slow = explore(other, safety, core="python", symmetry=Symmetry(other))
+    assert fast.core == "numpy" and fast.symmetry is not None and fast.symmetry.order > 1
+    assert (len(fast.graph), fast.transitions, fast.depth) == (
+        len(slow.graph),
+        slow.transitions,
+        slow.depth,
+    )
+    assert orbits(fast) == orbits(slow)
+    assert list(fast.graph.parent) == list(slow.graph.parent)
+    assert (fast.terminal, fast.labels) == (slow.terminal, slow.labels)
+    assert {n: (d.status, d.trace and len(d.trace)) for n, d in fast.discoveries.items()} == {
+        n: (d.status, d.trace and len(d.trace)) for n, d in slow.discoveries.items()
+    }
+
+
+def test_an_asymmetric_property_is_caught_under_rotations_by_the_numpy_core() -> None:
+    from protocol.checker import SymmetryError
+
+    lopsided = sometimes("module 0 flipped", lambda v: v.modules[0][0] == 1)
+    system = flip_ring(4)
+    with pytest.raises(SymmetryError, match="symmetry reduction would be unsound"):
+        explore(system, [lopsided], core="numpy", symmetry=Symmetry(system))
 
 
 @pytest.mark.parametrize("bound", [1, 2, 5, 17, 100, 1000, 4000, 9000, 20_000])
@@ -334,7 +388,6 @@ LIVE = election_properties()
 BITS = [bits_are_bits()]
 REFUSED: dict[str, tuple[Any, list[Property], dict[str, Any], str]] = {
     "object store": (lambda: flip_ring(3), BITS, {"store": "object"}, "`store` flat"),
-    "symmetry": (lambda: flip_ring(3), BITS, {"symmetry": True}, "`symmetry`"),
     "reduction": (lambda: ours_model(3, 3), SAFETY, {"reduction": "por"}, "`reduction`"),
     "liveness": (lambda: ours_model(3, 3), LIVE, {}, "liveness properties"),
     "an abstraction map": (lambda: election_system(3), SAFETY, {}, "Abstracted changes them"),
