@@ -45,6 +45,8 @@ class Timing:
     cpu: float
     phases: dict[str, float] | None = None
     levels: int = 0
+    cpu_phases: dict[str, float] | None = None
+    asked: int = 0
 
 
 def _safety(argv: str) -> Callable[[], tuple[System, list[Property]]]:
@@ -84,7 +86,16 @@ def _parallel(
     wall = time.perf_counter()
     run = explore_parallel(system, props, workers=workers, transport=transport)
     wall = time.perf_counter() - wall  # fork and shutdown included
-    return Timing(run.states, run.transitions, wall, run.cpu_seconds, run.phases, run.depth + 1)
+    return Timing(
+        run.states,
+        run.transitions,
+        wall,
+        run.cpu_seconds,
+        run.phases,
+        run.depth + 1,
+        run.phases_cpu,
+        run.asked,
+    )
 
 
 def _spread(values: list[float]) -> str:
@@ -161,11 +172,17 @@ def _model(name: str, make: Callable[[], tuple[System, list[Property]]]) -> None
                 f"  {label} / {base}: wall {_spread([b.wall / p.wall for p, b in pairs])}, "
                 f"per CPU s {_spread([b.cpu / p.cpu for p, b in pairs])}"
             )
-    last = runs["2 workers, pipe"][-1]
-    if last.phases:
-        phases = ", ".join(f"{k} {v:.2f}" for k, v in last.phases.items())
-        print(f"  2 workers, pipe, last round, worker seconds summed: {phases}")
-        print(f"  levels {last.levels}: {last.wall / last.levels * 1000:.1f} ms a level")
+    for label in ("1 worker process, pipe", "2 workers, pipe"):
+        last = runs[label][-1]
+        if last.phases and last.cpu_phases:
+            walls = ", ".join(f"{k} {v:.2f}" for k, v in last.phases.items())
+            cpus = ", ".join(f"{k} {v:.2f}" for k, v in last.cpu_phases.items())
+            print(f"  {label}, last round, workers' wall s summed: {walls}")
+            print(f"  {label}, last round, workers' CPU s summed: {cpus}")
+            print(
+                f"    {last.asked} values numbered for the workers (round trips), "
+                f"{last.levels} levels, {last.wall / last.levels * 1000:.1f} ms a level"
+            )
 
 
 def main() -> None:

@@ -47,6 +47,7 @@ SAFE = [
 BUGGY = [
     "election -n 3 --variant no-clash-bit",  # two leaders
     "election -n 3 --variant no-rounds-non-fifo",
+    "election -n 3 --variant hop-size-minus-one",  # stuck without one leader who knows it
     "mutex --variant naive",  # both in the critical section
     "loop -n 4 --changes 0 --variant wrong-port",  # a false loop
     "loop -n 3 --changes 0 --variant short-timeout",
@@ -90,8 +91,11 @@ def assert_real(system: System, trace: Trace, prop: Property | None) -> None:
         assert after.action is not None
         nexts = [k for a, bs in system.successors(before.key) if a == after.action for _, k in bs]
         assert after.key in nexts
+    last = trace.steps[-1].key
     if prop is not None and prop.kind is Kind.ALWAYS:
-        assert not prop(system.view(trace.steps[-1].key))
+        assert not prop(system.view(last))
+    if prop is not None and prop.kind is Kind.DEADLOCK:  # stuck, and not as it should be
+        assert not system.successors(last) and not prop(system.view(last))
 
 
 @pytest.mark.parametrize("argv", SAFE)
@@ -272,6 +276,16 @@ def test_the_cli_takes_workers_and_refuses_bad_values(capsys: pytest.CaptureFixt
         capsys, "check", "election", "-n", "3", "--workers", "2", "--reduction", "por"
     )
     assert code == 2 and "--reduction" in err and err.count("\n") == 1
+
+
+def test_without_fork_more_than_one_worker_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    import multiprocessing
+
+    monkeypatch.setattr(multiprocessing, "get_all_start_methods", lambda: ["spawn"])
+    system, props, _ = build("election -n 3")
+    with pytest.raises(ParallelError, match="fork start method"):
+        check(system, props, workers=2)
+    assert check(system, props).complete  # one process needs no fork
 
 
 def test_one_worker_is_the_serial_search() -> None:
