@@ -23,6 +23,10 @@ import itertools
 from collections.abc import Callable, Hashable, Iterable
 from dataclasses import dataclass
 
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+
 from protocol.checker.bfs import Discovery, Exploration
 from protocol.checker.graph import NONE_CLASS
 from protocol.checker.model import Key, Model
@@ -30,7 +34,12 @@ from protocol.checker.properties import Kind, Property
 from protocol.checker.scc import bfs_path, strongly_connected
 from protocol.checker.trace import Step, Trace, replay
 
-__all__ = ["check_liveness"]
+__all__ = ["FILTER", "check_liveness"]
+
+FILTER = True
+"""Decide first, with every component found at once in numpy, whether the search for a fair
+component could find one at all (`_may_fail`); the search (Tarjan in Python, in its order, so
+its counterexamples are unchanged) runs only when it could. False: always search."""
 
 
 @dataclass
@@ -142,6 +151,8 @@ def check_liveness(exp: Exploration, prop: Property) -> Discovery:
         )
     else:
         region = set(range(len(graph)))
+    if FILTER and not _may_fail(exp, prop, region, quotient):
+        return Discovery(prop.name, prop.kind, "holds")
     for comp in strongly_connected(region, quotient.succ):
         if prop.kind is Kind.STABILISES and all(label[v] for v in comp):
             continue
@@ -154,6 +165,46 @@ def check_liveness(exp: Exploration, prop: Property) -> Discovery:
                 prop.name, prop.kind, "violated", trace, f"a weakly fair run on which it {what}"
             )
     return Discovery(prop.name, prop.kind, "holds")
+
+
+def _may_fail(exp: Exploration, prop: Property, region: set[int], quotient: _Local) -> bool:
+    """Whether some component of ``region`` could carry the violation the search below looks
+    for: the components found at once (`scipy.sparse.csgraph`, edges leaving the region
+    ignored), each that the search would not pass over at sight judged as it judges it
+    (`_fair`; under symmetry any such component counts, since fairness is judged on the
+    lifted states). False means the search would find nothing: the property holds."""
+    graph, label = exp.graph, exp.labels[prop.name]
+    n = len(graph)
+    start = np.frombuffer(graph.edge_start, dtype=np.int64)
+    dst = np.frombuffer(graph.edge_dst, dtype=np.int64)
+    src = np.repeat(np.arange(n, dtype=np.int64), np.diff(start))
+    inside = np.zeros(n, dtype=bool)
+    inside[np.fromiter(region, dtype=np.int64, count=len(region))] = True
+    keep = (dst >= 0) & inside[src] & inside[np.maximum(dst, 0)]
+    matrix = csr_matrix(
+        (np.ones(int(keep.sum()), dtype=np.int8), (src[keep], dst[keep])), shape=(n, n)
+    )
+    _, comp = connected_components(matrix, directed=True, connection="strong")
+    comp = np.where(inside, comp, -1)
+    count = int(comp.max()) + 1
+    size = np.bincount(comp[inside], minlength=count)
+    looped = np.zeros(count, dtype=bool)
+    looped[comp[src[keep & (src == dst)]]] = True
+    dead = np.zeros(count, dtype=bool)
+    dead[comp[inside & (np.diff(start) == 0)]] = True
+    candidate = (size > 1) | looped | dead
+    if prop.kind is Kind.STABILISES:
+        failing = np.zeros(count, dtype=bool)
+        failing[comp[inside & (np.frombuffer(bytes(label), dtype=np.uint8) == 0)]] = True
+        candidate &= failing
+    if not candidate.any():
+        return False
+    if exp.symmetry is not None:
+        return True
+    members = np.flatnonzero(candidate[comp] & inside)
+    members = members[np.argsort(comp[members], kind="stable")]
+    cuts = np.flatnonzero(np.diff(comp[members])) + 1
+    return any(_fair(part.tolist(), quotient)[0] for part in np.split(members, cuts))
 
 
 def _reach(starts: list[int], g: _Local, keep: Callable[[int], bool]) -> set[int]:
