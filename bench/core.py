@@ -5,7 +5,7 @@ Two models, each explored by both cores with the flat store, safety properties o
 - the reference model of `bench.checker` (a ring of 5 bit flippers, 248,832 states,
   2,073,600 transitions; its property, "bits are bits");
 - the SPIN twin of Itai-Rodeh election, N = 5, ids 1..5 (`bench.spin.run.ours_model`,
-  1,364,096 states; "at most one leader").
+  1,364,096 states; "at most one leader"), and the same under its 5 rotations.
 
 Every exploration runs in a fresh process (so neither core inherits the other's heap), the
 cores alternate within each of `ROUNDS` rounds, and the ratio numpy/python is taken within a
@@ -30,7 +30,7 @@ __all__ = ["main"]
 ROUNDS = 3
 """Interleaved rounds per model: each times both cores, one after the other."""
 
-MODELS = ("reference", "election5")
+MODELS = ("reference", "election5", "election5-rotations")
 
 _CHILD = """
 import json, sys, time
@@ -45,7 +45,8 @@ def kb(field):
 system, props = model_of(sys.argv[1])
 before = kb("VmRSS")
 wall, cpu = time.perf_counter(), time.process_time()
-result = check(system, props, core=sys.argv[2])
+rotations = sys.argv[1].endswith("-rotations")
+result = check(system, props, core=sys.argv[2], symmetry=rotations)
 cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
 states = result.states
 print(json.dumps({
@@ -63,7 +64,7 @@ def model_of(name: str) -> tuple[Any, list[Any]]:
         from bench.checker import _property, _system
 
         return _system(), [_property()]
-    if name == "election5":
+    if name in ("election5", "election5-rotations"):
         from bench.spin.run import ours_model
         from specs.election import election_properties
 
