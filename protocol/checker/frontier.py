@@ -182,6 +182,12 @@ class Frontier:
         self.route = np.full((self.n, ports + 1), -1, dtype=np.int64)
         for (m, port), ch in system.wiring.routes.items():
             self.route[m, port] = layout.channel_slot(ch)
+        # The columns a step of module m can change: its slot, the channels it sends into,
+        # the overflow flag (an overflow zeroes every slot, and sets the flag).
+        self.touched = [
+            sorted({m, self.slots, *(int(c) for c in self.route[m] if c >= 0)})
+            for m in range(self.n)
+        ]
         self.ticking = system.ticks
         self.starting = system.startup is Startup.INTERLEAVED
         self.actions = len(self.deliveries) + self.n * (int(self.ticking) + int(self.starting))
@@ -401,8 +407,10 @@ class Frontier:
             layer = every[:, k]
             self._apply(layer, sel, m, mgroups[sel], k)
             keep = mcount > k
+            touched = self.touched[m]  # outcomes of one action differ only there
+            mine = layer[:, touched]
             for earlier in range(k):
-                keep &= ~np.all(layer == every[:, earlier], axis=1)
+                keep &= ~np.all(mine == every[:, earlier][:, touched], axis=1)
             sel = np.flatnonzero(keep)
             if sel.size:
                 ordinal = ((mrows[sel] * self.actions + a) << _ORDINAL) + k
