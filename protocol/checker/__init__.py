@@ -120,6 +120,7 @@ def check(
             symmetry=symmetry,
             progress=progress,
             refused={"edges": edges, "reduction": reduction, "store": store},
+            core=core,
         )
     por: PartialOrder | None
     if reduction is None or reduction == "none":
@@ -170,8 +171,10 @@ def _check_parallel(
     symmetry: bool | Symmetry,
     progress: Callable[[int, int], None] | None,
     refused: dict[str, Any],
+    core: str | None,
 ) -> Result:
-    """`check` by ``workers`` processes (``refused``: the options it refuses when set)."""
+    """`check` by ``workers`` processes (``refused``: the options it refuses when set;
+    ``core``: how the workers expand, auto taking the numpy core where it applies)."""
     from protocol.checker.parallel import ParallelError, check_parallel, refusal
 
     why = refusal(model, properties, workers=workers, **refused)
@@ -185,7 +188,13 @@ def _check_parallel(
             raise SymmetryError("symmetry=True needs a System model (or pass a Symmetry)")
         sym = Symmetry(model)
     return check_parallel(
-        model, properties, workers=workers, bounds=bounds, symmetry=sym, progress=progress
+        model,
+        properties,
+        workers=workers,
+        bounds=bounds,
+        symmetry=sym,
+        progress=progress,
+        core=core,
     )
 
 

@@ -33,7 +33,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from protocol.checker.frontier_tables import distinct_rows
 from protocol.checker.model import OVERFLOW, Key, Model
+from protocol.checker.partition_numpy import Rows
 from protocol.checker.properties import Kind, Property
 from protocol.checker.store import FlatStore, _row_hashes, _row_weights
 from protocol.checker.symmetry import Symmetry, SymmetryError
@@ -197,6 +199,7 @@ class Worker:
         self.tables: dict[int, str] = {}
         self.home = os.getppid()
         self.times = dict.fromkeys(PHASES, 0.0)  # wall seconds
+        self.rows: Rows | None = None  # the numpy core's successors (`use_numpy`)
         self.cpu = dict.fromkeys(PHASES, 0.0)  # CPU seconds of this process
         self.by_name: dict[str, Table] = {}
 
@@ -218,6 +221,10 @@ class Worker:
     def learn(self, sync: Sync) -> None:
         for name, values in sync.items():
             learn(self.by_name[name], values)
+
+    def use_numpy(self) -> None:
+        """Expand with the numpy core (after `share`: its tables intern shared values)."""
+        self.rows = Rows(self.model, self.store, self.symmetry)
 
     # -- the loop --------------------------------------------------------------------------
     def serve(self) -> None:
@@ -312,19 +319,50 @@ class Worker:
                     )
 
     # -- one level -------------------------------------------------------------------------
+    def _stopped(self) -> bool:
+        """Whether to give the level up (and exit when the coordinator is gone)."""
+        if os.getppid() != self.home:
+            os._exit(1)
+        return bool(self.stop.value)
+
     def _level(self) -> None:
+        at = _now()
+        lo, hi = self.frontier
+        k, me = self.k, self.me
+        if self.rows is not None:
+            level = self.rows.expand(lo, hi, k=k, me=me, stop=self._stopped)
+            stuck: list[tuple[str, int]] = []
+            for s in level.stuck:
+                stuck += self._deadlocked(self.store.key(s), s * k + me, stuck)
+            transitions, aborted = level.transitions, level.aborted
+            blob, parents, overflow = level.blob, level.parents, level.overflow
+        else:
+            blob, parents, overflow, transitions, aborted, stuck = self._expand(lo, hi)
+        at = self._spent("expand", at)
+        out = self._buckets(blob, parents, overflow)
+        at = self._spent("bucket", at)
+        got = self.exchange.swap({j: b for j, b in out.items() if j != me})
+        got[me] = out[me]
+        at = self._spent("swap", at)
+        before = len(self.store)
+        new = self._merge([got[j] for j in range(k)])
+        self._spent("merge", at)
+        self._report_stored(before, new, transitions, aborted=aborted, stuck=stuck)
+
+    def _expand(
+        self, lo: int, hi: int
+    ) -> tuple[bytes, npt.NDArray[np.int64], int, int, bool, list[tuple[str, int]]]:
+        """States ``lo .. hi - 1`` expanded one by one: their distinct next keys end to end,
+        a parent of each, a parent of the overflow (or -1), the transitions, whether the stop
+        flag cut it short, and the deadlocks found."""
         first: dict[Key, int] = {}  # next key -> a parent (global id), each key once
         transitions, aborted = 0, False
         stuck: list[tuple[str, int]] = []
-        lo, hi = self.frontier
         k, me, canon, next_keys = self.k, self.me, self.canon, self.next_keys
-        at = _now()
         for start in range(lo, hi, CHUNK):
-            if self.stop.value:
+            if self._stopped():
                 aborted = True
                 break
-            if os.getppid() != self.home:  # the coordinator is gone: so is the search
-                os._exit(1)
             keys = self.store.keys_between(start, min(hi, start + CHUNK))
             for s, key in enumerate(keys, start):
                 if key == OVERFLOW:
@@ -338,16 +376,12 @@ class Worker:
                 transitions += len(nexts)
                 first.update(dict.fromkeys(map(canon, nexts) if canon else nexts, s * k + me))
         overflow = first.pop(OVERFLOW, -1)
-        at = self._spent("expand", at)
-        out = self._buckets(first, overflow)
-        at = self._spent("bucket", at)
-        got = self.exchange.swap({j: b for j, b in out.items() if j != me})
-        got[me] = out[me]
-        at = self._spent("swap", at)
-        before = len(self.store)
-        new = self._merge([got[j] for j in range(k)])
-        self._spent("merge", at)
-        self._report_stored(before, new, transitions, aborted=aborted, stuck=stuck)
+        keys = list(first)
+        blob = b"".join(keys)  # type: ignore[arg-type]
+        if len(blob) != len(keys) * self.width:
+            raise ValueError(f"next keys are not all bytes of width {self.width}")
+        parents = np.fromiter(first.values(), np.int64, len(keys))
+        return blob, parents, overflow, transitions, aborted, stuck
 
     def _spent(self, phase: str, since: tuple[float, float]) -> tuple[float, float]:
         """Count the wall and CPU time since ``since`` to ``phase``; now."""
@@ -362,18 +396,16 @@ class Worker:
         view = self.model.view(key)
         return [(p.name, gid) for p in self.deadlocks if p.name not in done and not p(view)]
 
-    def _buckets(self, first: dict[Key, int], overflow: int) -> dict[int, bytes]:
-        """The next keys and their parents, worker by worker, as bytes (`_HEAD`, keys, int64
-        parents); an overflow goes to worker 0."""
-        keys = list(first)
-        blob = b"".join(keys)  # type: ignore[arg-type]
-        if len(blob) != len(keys) * self.width:
-            raise ValueError(f"next keys are not all bytes of width {self.width}")
-        n, w = len(keys), self.width
+    def _buckets(
+        self, blob: bytes, parents: npt.NDArray[np.int64], overflow: int
+    ) -> dict[int, bytes]:
+        """The next keys (end to end) and their parents, worker by worker, as bytes
+        (`_HEAD`, keys, int64 parents); an overflow goes to worker 0."""
+        n, w = parents.size, self.width
         owner = owners(blob, w, self.k)
         order = np.argsort(owner, kind="stable")
         rows = np.frombuffer(blob, dtype=np.uint8).reshape(n, w)[order]
-        parents = np.fromiter(first.values(), np.int64, n)[order]
+        parents = parents[order]
         bounds = np.searchsorted(owner[order], np.arange(self.k + 1))
         out: dict[int, bytes] = {}
         for j in range(self.k):
@@ -384,7 +416,7 @@ class Worker:
 
     def _merge(self, buckets: list[bytes]) -> int:
         """Store the keys of ``buckets`` not stored yet (the first parent of each); how many."""
-        keys: list[Key] = []
+        parts: list[bytes] = []
         parents: list[npt.NDArray[np.int64]] = []
         overflow, w = -1, self.width
         for blob in buckets:
@@ -392,25 +424,28 @@ class Worker:
             if over >= 0 and overflow < 0:
                 overflow = over
             end = _HEAD.size + n * w
-            part = blob[_HEAD.size : end]
-            keys += [part[o : o + w] for o in range(0, n * w, w)]
+            parts.append(blob[_HEAD.size : end])
             parents.append(np.frombuffer(blob, dtype=np.int64, count=n, offset=end))
         store = self.store
-        found = store.find_many(keys)
+        rows = np.frombuffer(b"".join(parts), dtype=np.uint8).reshape(-1, w)
+        every = np.concatenate(parents)
+        if store.width == w:  # the keys as rows: no bytes object per key
+            found = store.find_rows(rows)
+        else:  # nothing stored yet
+            found = store.find_many([row.tobytes() for row in rows])
         missing = np.flatnonzero(found < 0)
-        new_keys: list[Key] = []
-        new_parents: list[int] = []
-        if missing.size:
-            at = missing.tolist()
-            firsts = dict(zip(reversed([keys[m] for m in at]), reversed(at), strict=True))
-            order = np.sort(np.fromiter(firsts.values(), np.int64, len(firsts)))
-            new_keys = [keys[m] for m in order.tolist()]
-            new_parents = np.concatenate(parents)[order].tolist()
+        if missing.size:  # two workers may send one key: its first occurrence
+            firsts, _ = distinct_rows(rows[missing], groups=False)
+            missing = missing[firsts]
         limit = (2**31 - 2) // self.k
-        if len(store) + len(new_keys) + 1 > limit:
+        if len(store) + missing.size + 1 > limit:
             raise OverflowError(f"a worker of {self.k} holds at most {limit:,} states")
         start = len(store)
-        store.extend(new_keys, new_parents)
+        new = np.ascontiguousarray(rows[missing])
+        if store.width == w:
+            store.extend_rows(new, every[missing].tolist())
+        else:
+            store.extend([row.tobytes() for row in new], every[missing].tolist())
         if overflow >= 0 and store.get(OVERFLOW) is None:
             store.add(OVERFLOW, overflow)
         return len(store) - start

@@ -124,6 +124,30 @@ def test_the_reference_model_is_partitioned_and_counted_alike() -> None:
     assert (shm.states, shm.transitions, shm.depth) == (run_.states, run_.transitions, run_.depth)
 
 
+@pytest.mark.parametrize("rotations", [False, True])
+def test_workers_on_the_numpy_core_find_what_the_python_core_does(rotations: bool) -> None:
+    """Where the numpy core applies (the reference model, with its rotations too) the
+    workers expand with it by default: the same counts as serial and as Python workers."""
+    from protocol.checker import Symmetry
+
+    def counts(run_: Any) -> tuple[int, int, int]:
+        return run_.states, run_.transitions, run_.depth
+
+    sym = Symmetry(_system(4)) if rotations else None
+    exp = explore(_system(4), [_property()], symmetry=sym)
+    serial = (len(exp.graph), exp.transitions, exp.depth)
+    runs = {}
+    for core in ("auto", "numpy", "python"):
+        system = _system(4)
+        sym = Symmetry(system) if rotations else None
+        runs[core] = explore_parallel(system, [_property()], workers=2, symmetry=sym, core=core)
+    assert [r.core for r in runs.values()] == ["numpy", "numpy", "python"]
+    assert {core: counts(r) for core, r in runs.items()} == dict.fromkeys(runs, serial)
+    system, props, _ = build("election -n 3")  # an abstracted system: not the numpy core's
+    with pytest.raises(ParallelError, match="`core` numpy"):
+        explore_parallel(system, props, workers=2, core="numpy")
+
+
 def test_owners_use_the_top_of_the_hash() -> None:
     """Owners spread over every worker and a store's home slots (the low bits of the same
     hash) still spread within one worker's keys."""
