@@ -3,7 +3,8 @@
 On each model, `ROUNDS` interleaved rounds time, one after the other, the serial search
 (``check``'s default path; its Python core too, when the explorer has a choice of cores), the
 parallel search of `protocol.checker.parallel` with one worker process (what the machinery
-costs by itself) and with two workers over each transport (pipes, shared memory). Each round
+costs by itself) and with two workers over each transport (pipes, shared memory); the
+workers expand with the numpy core where it applies, as the serial default does. Each round
 gives a ratio against the serial run of the same round; printed are the states per wall
 second and per CPU second (the workers' and the coordinator's CPU time, summed), and the
 ratios' median, min and max. Then where the two workers' wall time went (summed over both:
@@ -47,6 +48,7 @@ class Timing:
     levels: int = 0
     cpu_phases: dict[str, float] | None = None
     asked: int = 0
+    core: str = ""
 
 
 def _safety(argv: str) -> Callable[[], tuple[System, list[Property]]]:
@@ -95,6 +97,7 @@ def _parallel(
         run.depth + 1,
         run.phases_cpu,
         run.asked,
+        run.core,
     )
 
 
@@ -180,7 +183,8 @@ def _model(name: str, make: Callable[[], tuple[System, list[Property]]]) -> None
             print(f"  {label}, last round, workers' wall s summed: {walls}")
             print(f"  {label}, last round, workers' CPU s summed: {cpus}")
             print(
-                f"    {last.asked} values numbered for the workers (round trips), "
+                f"    workers' core {last.core}; "
+                f"{last.asked} values numbered for the workers (round trips), "
                 f"{last.levels} levels, {last.wall / last.levels * 1000:.1f} ms a level"
             )
 

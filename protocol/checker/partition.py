@@ -289,6 +289,8 @@ class Worker:
     def _label(self, start: int, stop: int) -> list[tuple[str, int]]:
         """The first state of ``start .. stop - 1`` that decides each pending property (as
         global ids), a channel overflow too."""
+        if self.rows is not None:
+            return self._label_rows(start, stop)
         found: list[tuple[str, int]] = []
         view, k, me, sym = self.model.view, self.k, self.me, self.symmetry
         pending = list(self.safety)
@@ -304,6 +306,29 @@ class Worker:
                     found.append((p.name, s * k + me))
                     pending = [q for q in pending if q is not p]
         self.safety = [p for p in self.safety if p in pending]
+        return found
+
+    def _label_rows(self, start: int, stop: int) -> list[tuple[str, int]]:
+        """`_label` with the numpy core's values of each property on the states' rows."""
+        assert self.rows is not None
+        found: list[tuple[str, int]] = []
+        k, me, store = self.k, self.me, self.store
+        over = store.get(OVERFLOW)
+        if over is not None and start <= over < stop:
+            found.append(("channel capacity", over * k + me))
+        if self.symmetry is not None:
+            for s in range(start, stop):
+                if s != over and (s < SYMMETRY_CHECKS or s % 97 == 0):
+                    key = store.key(s)
+                    self._check_symmetric(key, self.model.view(key))
+        for p in list(self.safety):
+            holds = self.rows.values(p, start, stop)
+            if over is not None and start <= over < stop:  # its row is no state's
+                holds[over - start] = p.kind is Kind.ALWAYS
+            hit = np.flatnonzero(holds != (p.kind is Kind.ALWAYS))
+            if hit.size:
+                found.append((p.name, (start + int(hit[0])) * k + me))
+                self.safety = [q for q in self.safety if q is not p]
         return found
 
     def _check_symmetric(self, key: Key, view: Any) -> None:

@@ -21,6 +21,7 @@ import numpy.typing as npt
 from protocol.checker.frontier import CHUNK, Frontier, refusal
 from protocol.checker.frontier_tables import distinct_rows
 from protocol.checker.model import OVERFLOW, Model
+from protocol.checker.properties import Property
 from protocol.checker.store import FlatStore
 from protocol.checker.symmetry import Symmetry
 
@@ -63,6 +64,13 @@ class Rows:
 
         self.store = store
         self.core = Frontier(system, store, unused, unused, [], symmetry=symmetry)
+
+    def values(self, prop: Property, start: int, stop: int) -> npt.NDArray[np.bool_]:
+        """Whether ``prop``'s predicate holds on each of states ``start .. stop - 1`` (the
+        core's batch values: one decision per distinct projection, audited)."""
+        if start == stop:
+            return np.zeros(0, dtype=bool)
+        return np.asarray(self.core._values(prop).of(self.core.rows(start, stop)), dtype=bool)
 
     def expand(self, lo: int, hi: int, *, k: int, me: int, stop: Callable[[], bool]) -> Level:
         """The next keys of states ``lo .. hi - 1`` of worker ``me`` of ``k`` (parents as

@@ -148,6 +148,27 @@ def test_workers_on_the_numpy_core_find_what_the_python_core_does(rotations: boo
         explore_parallel(system, props, workers=2, core="numpy")
 
 
+@pytest.mark.parametrize(
+    ("variant", "n", "k"), [("no-clash-bit", 3, 3), ("no-clash-bit", 4, 2), ("correct", 4, 2)]
+)
+def test_numpy_workers_catch_the_election_twin_s_bugs(variant: str, n: int, k: int) -> None:
+    """The SPIN twin of the election is the numpy core's: its workers find the serial
+    search's states, verdicts and trace lengths, and the buggy twin's two leaders."""
+    from bench.spin.run import ours_model
+    from specs.election import election_properties
+
+    props = [p for p in election_properties() if not p.kind.liveness]
+    serial = check(ours_model(n, k, variant), props)
+    system = ours_model(n, k, variant)  # its interned tables give the trace's keys meaning
+    parallel = check(system, props, workers=2)
+    assert summary(parallel) == summary(serial)
+    two_leaders = parallel.discoveries["at most one leader"].status == "violated"
+    assert two_leaders == (variant != "correct")  # (capped rounds may end with none: deadlock)
+    for d in parallel.violations:
+        if d.trace is not None:
+            assert_real(system, d.trace, next(p for p in props if p.name == d.name))
+
+
 def test_owners_use_the_top_of_the_hash() -> None:
     """Owners spread over every worker and a store's home slots (the low bits of the same
     hash) still spread within one worker's keys."""
