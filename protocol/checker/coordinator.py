@@ -26,8 +26,9 @@ from types import FrameType
 from typing import Any, NoReturn
 
 from protocol.checker.bfs import Bounds, Discovery
+from protocol.checker.exchange import PipeExchange, ShmExchange
 from protocol.checker.model import Key, Model
-from protocol.checker.partition import PHASES, TABLES, PipeExchange, ShmExchange, Worker
+from protocol.checker.partition import PHASES, TABLES, Worker
 from protocol.checker.properties import Kind, Property
 from protocol.checker.symmetry import Symmetry
 from protocol.checker.trace import Step, Trace, replay

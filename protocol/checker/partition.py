@@ -3,7 +3,7 @@
 A worker is a forked process that owns the states whose key hashes to it (`owners`), in its
 own `protocol.checker.store.FlatStore`, and runs the levels its coordinator asks for: expand
 its frontier with ``next_keys``, bucket the next keys by owner, swap the buckets with every
-other worker (`PipeExchange` or `ShmExchange`), keep what is new (as many as the coordinator
+other worker (`protocol.checker.exchange`), keep what is new (as many as the coordinator
 allows), and evaluate the safety properties on it. State ids across workers are global:
 ``local * workers + owner``, the parents stored with each state, so a trace is a chain of them.
 
@@ -23,16 +23,15 @@ import os
 import resource
 import signal
 import struct
-import threading
 import time
 from collections.abc import Callable, Sequence
-from multiprocessing import shared_memory
-from multiprocessing.connection import Connection, wait
+from multiprocessing.connection import Connection
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from protocol.checker.exchange import PipeExchange, ShmExchange
 from protocol.checker.frontier_tables import distinct_rows
 from protocol.checker.model import OVERFLOW, Key, Model
 from protocol.checker.partition_numpy import Rows
@@ -41,7 +40,7 @@ from protocol.checker.store import FlatStore, _row_hashes, _row_weights
 from protocol.checker.symmetry import Symmetry, SymmetryError
 from protocol.interning import Table
 
-__all__ = ["PHASES", "TABLES", "PipeExchange", "SharedTable", "ShmExchange", "Worker", "owners"]
+__all__ = ["PHASES", "TABLES", "SharedTable", "Worker", "owners"]
 
 CHUNK = 2048
 """States expanded between two looks at the stop flag."""
@@ -99,76 +98,6 @@ def learn(table: Table, values: Sequence[Any]) -> None:
     for value in values:
         table.ids[value] = len(table.values)
         table.values.append(value)
-
-
-class PipeExchange:
-    """Buckets swapped through one duplex pipe per pair of workers: a thread sends every
-    outgoing bucket while the worker reads the incoming ones as they come (no pair can
-    block on each other: readers never write, the writer never reads)."""
-
-    def __init__(self, peers: dict[int, Connection]) -> None:
-        self.peers = peers
-
-    def swap(self, out: dict[int, bytes]) -> dict[int, bytes]:
-        failed: list[BaseException] = []
-
-        def send() -> None:
-            try:
-                for j, conn in self.peers.items():
-                    conn.send_bytes(out[j])
-            except BaseException as err:  # reported by the reader below
-                failed.append(err)
-
-        sender = threading.Thread(target=send, daemon=True)
-        sender.start()
-        got: dict[int, bytes] = {}
-        by_conn = {conn: j for j, conn in self.peers.items()}
-        while len(got) < len(self.peers):
-            for conn in wait([c for c, j in by_conn.items() if j not in got]):
-                assert isinstance(conn, Connection)
-                got[by_conn[conn]] = conn.recv_bytes()
-        sender.join()
-        if failed:
-            raise failed[0]
-        return got
-
-
-class ShmExchange:
-    """Buckets swapped through `multiprocessing.shared_memory`: each outgoing bucket is
-    written into a new segment whose name (and size) goes through the pair's pipe; the
-    reader copies it out and unlinks it. Names start with ``prefix`` (the coordinator
-    removes any left behind by a worker that died)."""
-
-    def __init__(self, peers: dict[int, Connection], prefix: str) -> None:
-        self.peers, self.prefix, self.count = peers, prefix, 0
-
-    def swap(self, out: dict[int, bytes]) -> dict[int, bytes]:
-        me = os.getpid()
-        for j, conn in self.peers.items():
-            blob = out[j]
-            self.count += 1
-            name = f"{self.prefix}{me}_{self.count}"
-            seg = shared_memory.SharedMemory(name=name, create=True, size=max(1, len(blob)))
-            _untrack(seg)
-            seg.buf[: len(blob)] = blob  # type: ignore[index]
-            seg.close()
-            conn.send((name, len(blob)))  # a few bytes: never fills the pipe
-        got: dict[int, bytes] = {}
-        for j, conn in self.peers.items():
-            name, size = conn.recv()
-            seg = shared_memory.SharedMemory(name=name)
-            got[j] = bytes(seg.buf[:size])  # type: ignore[index]
-            seg.close()
-            seg.unlink()  # (3.11 tracks a segment it attaches: unlink() forgets it again)
-        return got
-
-
-def _untrack(seg: shared_memory.SharedMemory) -> None:
-    """Keep Python 3.11's resource tracker off a segment (it would unlink it, or warn, when
-    the process that opened it exits; the reader unlinks it)."""
-    from multiprocessing import resource_tracker
-
-    resource_tracker.unregister(seg._name, "shared_memory")  # type: ignore[attr-defined]
 
 
 class Worker:
