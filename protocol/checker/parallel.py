@@ -114,7 +114,9 @@ def explore_parallel(
     ``workers`` may be 1 here (one worker process beside this one: what the machinery costs).
     ``core`` says how a worker expands its states: ``auto`` (default) the numpy core where it
     applies (`protocol.checker.frontier.refusal`), ``numpy`` (refused where it does not),
-    ``python`` state by state with ``next_keys``.
+    ``python`` state by state with ``next_keys``. ``transport`` (`TRANSPORTS`) is how buckets
+    travel: pipes (the default: `python -m bench parallel` measures them level with shared
+    memory on large models and ahead on small ones) or shared-memory segments.
     A worker that dies or fails stops the search with a `WorkerError` (or the worker's own
     error, re-raised); Ctrl-C stops every worker and raises `protocol.guard.Interrupted`
     carrying the `ParallelRun` so far.
