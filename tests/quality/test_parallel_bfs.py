@@ -169,6 +169,23 @@ def test_numpy_workers_catch_the_election_twin_s_bugs(variant: str, n: int, k: i
             assert_real(system, d.trace, next(p for p in props if p.name == d.name))
 
 
+def test_shared_memory_catches_the_bug_and_leaves_no_segment() -> None:
+    from glob import glob
+
+    system, props, _ = build("election -n 3 --variant no-clash-bit")
+    serial = check(system, props)
+    system, props, _ = build("election -n 3 --variant no-clash-bit")
+    shm = explore_parallel(system, props, workers=3, transport="shm")
+    assert shm.discoveries["at most one leader"].trace is not None
+    assert len(shm.discoveries["at most one leader"].trace or ()) == len(
+        serial.discoveries["at most one leader"].trace or ()
+    )
+    doomed = _Doomed(build("election -n 3")[0], lambda: os.kill(os.getpid(), signal.SIGKILL))
+    with pytest.raises(WorkerError):
+        explore_parallel(doomed.system, props, workers=2, transport="shm")
+    assert not glob(f"/dev/shm/rt{os.getpid()}_*")
+
+
 def test_owners_use_the_top_of_the_hash() -> None:
     """Owners spread over every worker and a store's home slots (the low bits of the same
     hash) still spread within one worker's keys."""
