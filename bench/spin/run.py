@@ -299,7 +299,8 @@ def _ours_child(n: int, k: int, variant: str, symmetry: bool, reduction: str) ->
     seconds = time.perf_counter() - start
     status = result.discoveries["at most one leader"].status
     report = {"states": result.states, "seconds": seconds, "verdict": str(status)}
-    print(json.dumps({**report, "peak_mb": _own_peak_mb()}))
+    core = None if result.exploration is None else result.exploration.core
+    print(json.dumps({**report, "peak_mb": _own_peak_mb(), "core": core}))
 
 
 def _own_peak_mb() -> float:
@@ -341,6 +342,8 @@ def _ours_run(command: list[str], setting: str, n: int, seconds: float, instance
     checked = float(report["seconds"])  # building the model and checking it
     peak = float(report["peak_mb"])
     states = report["states"]
+    if report.get("core") == "numpy":
+        setting += ", numpy core"
     return Run("rolltrack", setting, n, states, checked, peak, verdict, wall - checked, instance)
 
 
@@ -531,13 +534,23 @@ def main(argv: list[str] | None = None) -> int:
     print("|---|---|---|---|---|---|---|---|---|")
     for n in opts.sizes:
         k = opts.ids or n
-        base = spin(n, k, opts.variant, **caps)
-        print(_row(base, None), flush=True)
-        complete = not base.verdict.startswith("incomplete")
-        for symmetry in (False, True):
-            run = ours(n, k, opts.variant, symmetry=symmetry, **caps)
-            print(_row(run, base if complete else None), flush=True)
+        finished = []
+        for reduce in (True, False):
+            run = spin(n, k, opts.variant, reduce=reduce, **caps)
+            print(_row(run, None), flush=True)
+            if not run.verdict.startswith("incomplete"):
+                finished.append(run)
+        best = min(finished, key=lambda r: r.seconds, default=None)
+        for symmetry, reduction in OURS_SETTINGS:
+            run = ours(n, k, opts.variant, symmetry=symmetry, reduction=reduction, **caps)
+            print(_row(run, best), flush=True)
     return 0
+
+
+OURS_SETTINGS = ((False, "none"), (False, "por"), (True, "por"))
+"""Our settings in the election table: no reduction (the numpy core expands it), the general
+reduction, rotations with it. Each row's ratio is against the faster of SPIN's two searches
+(with and without its reduction) that finished."""
 
 
 if __name__ == "__main__":
