@@ -17,6 +17,7 @@ import re
 from collections.abc import Sequence
 from typing import Protocol, TextIO
 
+from protocol.checker.coordinator import WorkerDiedError
 from protocol.checker.markov import IncompleteError
 from protocol.guard import BudgetError, Interrupted
 from protocol.system import StateLimitError
@@ -191,6 +192,11 @@ def exit_code(
         return EXIT_STOPPED, one_line(
             f"the model outgrew its state tables ({text}): ask for less (smaller budgets, "
             "fewer modules)"
+        )
+    if isinstance(err, WorkerDiedError):
+        return EXIT_STOPPED, one_line(
+            f"{text} (the machine's memory, most often): give --max-memory to stop early with a "
+            "partial report, or fewer --workers"
         )
     if isinstance(err, RecursionError):
         return EXIT_STOPPED, "the input nests too deeply for the stack: ask for less"

@@ -35,7 +35,7 @@ from protocol.checker.trace import Step, Trace, replay
 from protocol.guard import Interrupted, current, interrupted, poll
 from protocol.interning import LocalSteps, Table
 
-__all__ = ["WAIT", "Coordinator", "ParallelRun", "WorkerError"]
+__all__ = ["WAIT", "Coordinator", "ParallelRun", "WorkerDiedError", "WorkerError"]
 
 WAIT = 0.05
 """Seconds between two looks at the clock and the workers' memory while a level runs."""
@@ -43,6 +43,10 @@ WAIT = 0.05
 
 class WorkerError(RuntimeError):
     """A worker process died or failed; the search was stopped."""
+
+
+class WorkerDiedError(WorkerError):
+    """A worker process ended without a word (killed: most often for the machine's memory)."""
 
 
 @dataclass
@@ -266,7 +270,7 @@ class Coordinator:
         how = (
             f"was killed by signal {-code}" if code is not None and code < 0 else f"exited ({code})"
         )
-        raise WorkerError(
+        raise WorkerDiedError(
             f"worker {w} of {self.k} (pid {proc.pid}) {how} while the search awaited "
             f"{kind!r} at depth {self.depth}; the search was stopped"
         )

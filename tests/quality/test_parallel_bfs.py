@@ -21,6 +21,7 @@ import pytest
 
 from bench.checker import _property, _system
 from protocol.checker import Bounds, Kind, Property, Result, always, check, explore
+from protocol.checker.coordinator import WorkerDiedError
 from protocol.checker.parallel import (
     ParallelError,
     WorkerError,
@@ -32,6 +33,7 @@ from protocol.checker.trace import Trace
 from protocol.guard import Interrupted
 from protocol.system import System
 from sim.cli import main
+from sim.errors import EXIT_STOPPED, exit_code
 from specs.commands import check as check_command
 from specs.commands.models import build_model
 
@@ -249,8 +251,13 @@ class _Doomed:
 def test_a_killed_worker_stops_the_search_with_a_clear_error() -> None:
     system, props, _ = build("election -n 3")
     doomed = _Doomed(system, lambda: os.kill(os.getpid(), signal.SIGKILL)).system
-    with pytest.raises(WorkerError, match=r"worker \d of 2 \(pid \d+\) was killed by signal 9"):
+    with pytest.raises(
+        WorkerDiedError, match=r"worker \d of 2 \(pid \d+\) was killed by signal 9"
+    ) as got:
         check(doomed, props, workers=2)
+    # the CLI says it as a stop (exit 3: most often the machine's memory), not as a bug (4)
+    code, line = exit_code(got.value, ())
+    assert code == EXIT_STOPPED and "--max-memory" in line and "bug" not in line
 
 
 def test_a_failing_worker_raises_its_error_here() -> None:
