@@ -12,6 +12,7 @@ does not support is refused naming the field, and ``auto`` then runs the Python 
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Callable
 from fractions import Fraction
 from typing import Any
@@ -209,7 +210,9 @@ def orbits(exp: Exploration) -> list[frozenset[Any]]:
     sym = exp.symmetry
     assert sym is not None
     return [
-        frozenset(_values(exp.model, sym.apply(k, g)) for g in range(sym.order))
+        frozenset([k])
+        if k == OVERFLOW
+        else frozenset(_values(exp.model, sym.apply(k, g)) for g in range(sym.order))
         for k in exp.graph.keys
     ]
 
@@ -223,27 +226,44 @@ SYMMETRIC: dict[str, tuple[Callable[[], System], list[Property]]] = {
 }
 
 
+def assert_same_orbits(fast: Exploration, slow: Exploration) -> None:
+    """Complete explorations under symmetry: the same orbits, each at the same depth, the
+    same counts, terminal orbits and verdicts with traces of the same length. Not the same
+    order: a representative is the smallest vector of interned ids, the cores intern in
+    another order, so they may keep another member of an orbit, whose actions come in
+    another order."""
+    assert fast.complete and slow.complete
+    assert (len(fast.graph), fast.transitions, fast.depth) == (
+        len(slow.graph),
+        slow.transitions,
+        slow.depth,
+    )
+
+    def placed(exp: Exploration) -> Counter[tuple[frozenset[Any], int]]:
+        parent, depth = exp.graph.parent, [0] * len(exp.graph)
+        for i in range(len(exp.graph)):
+            depth[i] = 0 if parent[i] < 0 else depth[parent[i]] + 1
+        return Counter(zip(orbits(exp), depth, strict=True))
+
+    assert placed(fast) == placed(slow)
+    ends = [Counter(orbits(e)[i] for i in e.terminal) for e in (fast, slow)]
+    assert ends[0] == ends[1]
+    assert {n: (d.status, d.trace and len(d.trace)) for n, d in fast.discoveries.items()} == {
+        n: (d.status, d.trace and len(d.trace)) for n, d in slow.discoveries.items()
+    }
+
+
 @pytest.mark.parametrize("name", list(SYMMETRIC))
 def test_both_cores_agree_under_rotations(name: str) -> None:
-    """Symmetry as column permutations: the same orbits in the same order, counts, parents,
-    verdicts and trace lengths (traces replay on the real model)."""
+    """Symmetry as column permutations (`assert_same_orbits`; traces replay on the real
+    model)."""
     make, props = SYMMETRIC[name]
     safety = [p for p in props if not p.kind.liveness]
     one, other = make(), make()
     fast = explore(one, safety, core="numpy", symmetry=Symmetry(one))
     slow = explore(other, safety, core="python", symmetry=Symmetry(other))
     assert fast.core == "numpy" and fast.symmetry is not None and fast.symmetry.order > 1
-    assert (len(fast.graph), fast.transitions, fast.depth) == (
-        len(slow.graph),
-        slow.transitions,
-        slow.depth,
-    )
-    assert orbits(fast) == orbits(slow)
-    assert list(fast.graph.parent) == list(slow.graph.parent)
-    assert (fast.terminal, fast.labels) == (slow.terminal, slow.labels)
-    assert {n: (d.status, d.trace and len(d.trace)) for n, d in fast.discoveries.items()} == {
-        n: (d.status, d.trace and len(d.trace)) for n, d in slow.discoveries.items()
-    }
+    assert_same_orbits(fast, slow)
 
 
 def test_an_asymmetric_property_is_caught_under_rotations_by_the_numpy_core() -> None:
@@ -472,3 +492,91 @@ def test_distinct_rows_survive_a_hash_that_merges_everything(
     collided = distinct_rows(rows)
     assert [a.tolist() for a in collided] == [a.tolist() for a in exact]
     assert exact[0].tolist() == list(range(200))
+
+
+class Random(Automaton[int]):
+    """A random protocol over states 0..3: each tick has one to three outcomes, each moving
+    to a state and sending up to two messages (0..2) out of FRONT or BACK; a receive moves by
+    port and message, sometimes with two outcomes and a reply."""
+
+    name = "random"
+
+    def __init__(self, seed: int) -> None:
+        import random
+
+        rng = random.Random(seed)
+        self.ticks = {
+            s: [
+                (
+                    rng.randrange(4),
+                    [
+                        (rng.choice([Port.FRONT, Port.BACK]), rng.randrange(3))
+                        for _ in range(rng.randrange(3))
+                    ],
+                )
+                for _ in range(rng.choice([1, 1, 2, 3]))
+            ]
+            for s in range(4)
+        }
+        self.receives = {
+            (s, p, m): [
+                (rng.randrange(4), [(Port.FRONT, m)] if rng.random() < 0.2 else [])
+                for _ in range(rng.choice([1, 1, 1, 2]))
+            ]
+            for s in range(4)
+            for p in (Port.FRONT, Port.BACK)
+            for m in range(3)
+        }
+
+    def initial(self) -> int:
+        return 0
+
+    def step(self, state: int, event: Event) -> Outcomes[int]:
+        if isinstance(event, Tick):
+            choices = self.ticks[state]
+        elif isinstance(event, Receive) and isinstance(event.msg, int):
+            choices = self.receives[(state, event.port, event.msg)]
+        else:
+            return stay(state)
+        share = Fraction(1, len(choices))
+        return tuple(
+            Outcome(share, nxt, tuple(Send(port, msg) for port, msg in sends))
+            for nxt, sends in choices
+        )
+
+
+@pytest.mark.parametrize("seed", range(24))
+def test_both_cores_agree_on_random_protocols(seed: int) -> None:
+    """Random protocols on rings and chains of 2 to 4, bounded or unbounded channels that
+    overflow or drop, modules started together or one at a time, with and without rotations."""
+    import random
+
+    from protocol.network import Startup
+    from specs.loop import chain
+
+    rng = random.Random(1000 + seed)
+    n = rng.choice([2, 3, 4])
+    topology = ring(n) if rng.random() < 0.6 else chain(n)
+    capacity = rng.choice([1, 2, 3])
+    network = Network(capacity=capacity, overflow=rng.choice([Overflow.FAIL, Overflow.DROP]))
+    startup = rng.choice([Startup.TOGETHER, Startup.INTERLEAVED])
+
+    def make() -> System:
+        return System(topology, Random(seed), network=network, startup=startup)
+
+    props = [
+        always("not all in 3", lambda v: not all(s == 3 for s in v.modules)),
+        sometimes("module 0 in 2", lambda v: v.modules[0] == 2),
+        deadlock("stuck"),
+    ]
+    bound = Bounds(max_states=rng.choice([500, 3000, 20_000]))
+    assert_same(*both(make, props, bounds=bound))
+    if topology == ring(n):  # rotations (a bound that stops the search may keep other orbits)
+        symmetric, most = [props[0], props[2]], Bounds(max_states=20_000)
+        one, other = make(), make()
+        fast = explore(one, symmetric, core="numpy", symmetry=Symmetry(one), bounds=most)
+        slow = explore(other, symmetric, core="python", symmetry=Symmetry(other), bounds=most)
+        if fast.complete or slow.complete:
+            assert_same_orbits(fast, slow)
+        else:
+            assert min(len(fast.graph), len(slow.graph)) >= 20_000  # not always the same
