@@ -107,7 +107,8 @@ def check(
     default `protocol.checker.bfs.CORE`): ``numpy`` (whole runs of a level as arrays, for
     plain `protocol.system.System` models on the safety fast path; anything else refused with
     a `protocol.checker.frontier.CoreError` naming the field), ``python``, or ``auto`` (numpy
-    where it applies): the same states, verdicts and traces.
+    where it applies): the same states, verdicts and trace lengths (without symmetry the
+    same traces; under it the cores may keep other members of the same orbits).
     """
     if workers != 1 and core == "numpy":
         raise CoreError("`core` numpy runs in one process: `workers` must be 1")

@@ -188,7 +188,8 @@ def explore(
     (`protocol.checker.frontier`: plain `System` models on the safety fast path with the flat
     store; anything else is refused with a `protocol.checker.frontier.CoreError` naming the
     field), ``auto`` numpy where it applies. Both give the same ids, parents, labels,
-    transitions, depth and discoveries (`Exploration.core` says which ran).
+    transitions, depth and discoveries (`Exploration.core` says which ran); under symmetry
+    the same orbits, counts and verdicts, their order and representatives may differ.
 
     A bound (``bounds``, or a budget of the `protocol.guard.Guard` in force) stops the search
     with an incomplete exploration; Ctrl-C raises `protocol.guard.Interrupted` carrying it.
