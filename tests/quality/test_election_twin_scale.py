@@ -40,3 +40,16 @@ def test_the_same_search_finds_the_clash_bit_bug() -> None:
     props = [p for p in election_properties() if p.name == ONE_LEADER]
     result = check(ours_model(3, 3, "no-clash-bit"), props, symmetry=True, reduction="por")
     assert result.discoveries[ONE_LEADER].status == "violated"
+
+
+@pytest.mark.parametrize(
+    ("n", "states"),
+    [(3, 1_882), (4, 47_617), pytest.param(5, 1_364_096, marks=pytest.mark.slow)],
+)
+def test_with_no_reduction_the_numpy_core_gives_the_committed_states(n: int, states: int) -> None:
+    """The rows "ours, no reduction" of the table against SPIN: the numpy core expands them."""
+    props = [p for p in election_properties() if p.name == ONE_LEADER]
+    result = check(ours_model(n, n), props)
+    assert result.complete and result.states == states
+    assert result.discoveries[ONE_LEADER].status == "holds"
+    assert result.exploration is not None and result.exploration.core == "numpy"
