@@ -17,6 +17,7 @@ from collections.abc import Callable, Hashable
 from fractions import Fraction
 from typing import Any
 
+import numpy as np
 import pytest
 
 from protocol.checker import Bounds, Symmetry, always, check, explore
@@ -334,3 +335,23 @@ def test_flat_bytes_keys_take_less_room() -> None:
     old = explore(system, props, store="object").graph
     new = explore(system, props, store="flat").graph
     assert new.stored_bytes() < old.stored_bytes() / 2
+
+
+def test_an_all_zero_key_is_never_the_placeholder_of_a_key_kept_aside() -> None:
+    """A key kept aside (`OVERFLOW`) holds a row of zero bytes in the store's data, but no slot
+    of its index: a genuine all-zero key is absent before it is added, then its own state,
+    through every look-up and across a rehash (a doubt raised in review, checked)."""
+    store = FlatStore()
+    store.add(b"\x01" * 8, -1)
+    kept, _ = store.add(OVERFLOW, 0)
+    zero = bytes(8)
+    assert store.get(zero) is None
+    assert store.find_many([zero] * 20).tolist() == [-1] * 20
+    assert store.find_rows(np.zeros((20, 8), dtype=np.uint8)).tolist() == [-1] * 20
+    own, new = store.add(zero, 0)
+    assert new and own != kept
+    for k in range(3000):  # several doublings: the index is rebuilt from the data
+        store.add((k + 2).to_bytes(8, "little"), 0)
+    assert store.get(zero) == own and store.get(OVERFLOW) == kept
+    assert store.find_many([zero] * 20).tolist() == [own] * 20
+    assert store.find_rows(np.zeros((20, 8), dtype=np.uint8)).tolist() == [own] * 20
