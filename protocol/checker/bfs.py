@@ -20,6 +20,7 @@ import numpy.typing as npt
 
 from protocol.checker.frontier import CHUNK as FRONTIER_CHUNK
 from protocol.checker.frontier import CORES, CoreError, Frontier, refusal
+from protocol.checker.frontier_labels import ReadsError
 from protocol.checker.graph import EdgeColumns, StateGraph
 from protocol.checker.model import OVERFLOW, Key, Model, Successors
 from protocol.checker.por import PartialOrder
@@ -420,7 +421,14 @@ class _Run:
                     self._check_symmetric(key, self.model.view(key))
         found: list[tuple[int, int, Property]] = []
         for rank, p in enumerate(self.pending):
-            hit = np.flatnonzero(values(p) != (p.kind is Kind.ALWAYS))
+            try:
+                hit = np.flatnonzero(values(p) != (p.kind is Kind.ALWAYS))
+            except ReadsError:
+                raise
+            except Exception:
+                # It raised on some state: the Python core evaluates it only up to the state
+                # that decides it, so it raises only if it raises before that one.
+                hit = self._deciding(p, keys, count)
             if hit.size:
                 found.append((int(hit[0]), rank, p))
         for at, _, p in sorted(found, key=lambda f: (f[0], f[1])):
@@ -430,6 +438,16 @@ class _Run:
             self.discoveries[p.name] = Discovery(p.name, p.kind, status, trace)
         for p, store in self.stores:
             store.extend(values(p).astype(np.uint8).tobytes())
+
+    def _deciding(
+        self, prop: Property, keys: Callable[[int], Key], count: int
+    ) -> npt.NDArray[np.int64]:
+        """The first of ``count`` states (keys ``keys(k)``) that decides ``prop``, evaluated
+        one by one as `label` does (none: empty)."""
+        for k in range(count):
+            if bool(prop.predicate(self.model.view(keys(k)))) != (prop.kind is Kind.ALWAYS):
+                return np.array([k], dtype=np.int64)
+        return np.zeros(0, dtype=np.int64)
 
     def _check_symmetric(self, key: Key, view: Any) -> None:
         assert self.symmetry is not None

@@ -288,6 +288,23 @@ def test_a_depth_bound_stops_both_cores_at_the_same_level(depth: int) -> None:
     assert_same(*both(lambda: flip_ring(4), [bits_are_bits()], bounds=Bounds(max_depth=depth)))
 
 
+def test_a_property_is_not_evaluated_past_its_verdict_in_a_batch() -> None:
+    """The Python core stops evaluating a property at the state that decides it; one that
+    would raise on a later state of the same level (here state 2, after the violation at
+    state 1) must not raise on the numpy core either."""
+
+    def first_not_flipped(view: View) -> bool:
+        modules = view.modules
+        if modules[1][0] == 1:
+            raise ArithmeticError("evaluated past its verdict")
+        return bool(modules[0][0] != 1)
+
+    prop = always("module 0 never flips", first_not_flipped)
+    fast, slow = both(lambda: flip_ring(3), [prop], bounds=Bounds(max_depth=1))
+    assert_same(fast, slow)
+    assert fast.discoveries["module 0 never flips"].status == "violated"
+
+
 @pytest.mark.parametrize(
     ("variant", "n", "k", "name", "steps"),
     [
