@@ -251,9 +251,15 @@ class Worker:
                     key = store.key(s)
                     self._check_symmetric(key, self.model.view(key))
         for p in list(self.safety):
-            holds = self.rows.values(p, start, stop)
-            if over is not None and start <= over < stop:  # its row is no state's
-                holds[over - start] = p.kind is Kind.ALWAYS
+            if over is not None and start <= over < stop:  # its row is no state's: skipped
+                neutral = np.array([p.kind is Kind.ALWAYS])
+                before, after = (
+                    self.rows.values(p, start, over),
+                    self.rows.values(p, over + 1, stop),
+                )
+                holds = np.concatenate([before, neutral, after])
+            else:
+                holds = self.rows.values(p, start, stop)
             hit = np.flatnonzero(holds != (p.kind is Kind.ALWAYS))
             if hit.size:
                 found.append((p.name, (start + int(hit[0])) * k + me))

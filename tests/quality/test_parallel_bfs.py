@@ -171,6 +171,24 @@ def test_numpy_workers_catch_the_election_twin_s_bugs(variant: str, n: int, k: i
             assert_real(system, d.trace, next(p for p in props if p.name == d.name))
 
 
+def test_numpy_workers_do_not_evaluate_properties_on_the_overflow() -> None:
+    """The bit flippers with capacity 1 overflow (the key OVERFLOW, kept as an all-zero
+    placeholder row): numpy workers must not evaluate a property on that row (its modules
+    read as crashed, which "bits are bits" cannot index), as the serial search does not."""
+    from bench.checker import Flip
+    from protocol.network import Network
+    from specs.toys import ring
+
+    def make() -> System:
+        return System(ring(3), Flip(), network=Network(capacity=1))
+
+    serial = check(make(), [_property()])
+    assert serial.discoveries["channel capacity"].status == "violated"
+    for workers in (2, 3):
+        parallel = check(make(), [_property()], workers=workers, core="auto")
+        assert summary(parallel) == summary(serial), workers
+
+
 def test_shared_memory_catches_the_bug_and_leaves_no_segment() -> None:
     from glob import glob
 
