@@ -197,6 +197,9 @@ class Worker:
         for key, owner in zip(keys, mine.tolist(), strict=True):
             if owner == self.me:
                 self.store.add(key, -1)
+        if not len(self.store):  # none of its own: fix the store's width now, or an
+            self.store.add(bytes(self.width), -1)  # OVERFLOW met first would make it a
+            self.store.truncate(0)  # store of records (pickled keys, no rows)
         self._report_stored(0, len(self.store), 0, aborted=False, stuck=[])
 
     def _report_stored(

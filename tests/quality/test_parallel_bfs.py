@@ -189,6 +189,42 @@ def test_numpy_workers_do_not_evaluate_properties_on_the_overflow() -> None:
         assert summary(parallel) == summary(serial), workers
 
 
+def test_an_overflow_that_is_a_workers_first_state_keeps_its_store_flat() -> None:
+    """Module 0's first tick either sends two messages into a channel of capacity 1 (the key
+    OVERFLOW, which goes to worker 0) or sends none; module 1 is done. Worker 0 owns neither
+    the initial state nor the other state of depth 1, so OVERFLOW is the first key its store
+    meets: the store must stay one of flat keys (numpy workers read its rows)."""
+    from fractions import Fraction
+
+    from protocol.automaton import Automaton, Event, Outcome, Outcomes, Send, Tick, stay
+    from protocol.network import Network
+    from protocol.topology import Port
+    from specs.toys import ring
+
+    class Burst(Automaton[int]):
+        name = "burst"
+
+        def initial(self) -> int:
+            return 0
+
+        def step(self, state: int, event: Event) -> Outcomes[int]:
+            if isinstance(event, Tick) and state == 0:
+                two = (Send(Port.BACK, "a"), Send(Port.BACK, "b"))
+                return (Outcome(Fraction(1, 2), 1, two), Outcome(Fraction(1, 2), 2, ()))
+            if isinstance(event, Tick) and 2 <= state < 9:
+                return (Outcome(Fraction(1), state + 1, ()),)
+            return stay(state)
+
+    def make() -> System:
+        return System(ring(2), Burst(), network=Network(capacity=1), initial=[[0, 9]])
+
+    small = always("small", lambda v: all(s < 20 for s in v.modules))
+    serial = check(make(), [small])
+    assert serial.discoveries["channel capacity"].status == "violated" and serial.states == 10
+    for core in ("auto", "python"):
+        assert summary(check(make(), [small], workers=2, core=core)) == summary(serial), core
+
+
 def test_shared_memory_catches_the_bug_and_leaves_no_segment() -> None:
     from glob import glob
 
