@@ -21,6 +21,7 @@ import numpy.typing as npt
 from protocol.checker.frontier import CHUNK as FRONTIER_CHUNK
 from protocol.checker.frontier import CORES, CoreError, Frontier, refusal
 from protocol.checker.frontier_labels import ReadsError
+from protocol.checker.frontier_tables import TableLimitError
 from protocol.checker.graph import EdgeColumns, StateGraph
 from protocol.checker.model import OVERFLOW, Key, Model, Successors
 from protocol.checker.por import PartialOrder
@@ -209,6 +210,7 @@ def explore(
         numpy_core=_numpy_core(
             model, core, graph=graph, symmetry=symmetry, reduction=reduction, fast=fast
         ),
+        fallback=(CORE if core is None else core) == "auto",
     )
     start = time.perf_counter()
     for p, key in model.initial():
@@ -333,6 +335,7 @@ class _Run:
         *,
         fast: bool = True,
         numpy_core: bool = False,
+        fallback: bool = False,
     ) -> None:
         self.model, self.props, self.graph, self.symmetry = model, props, graph, symmetry
         self.por = reduction
@@ -368,6 +371,7 @@ class _Run:
                 model, self.flat, self.label, self.label_batch, self.terminal, symmetry=symmetry
             )
             self.chunk = FRONTIER_CHUNK
+        self.fallback = fallback  # core auto: the Python core when a numpy table cannot grow
 
     def label(self, i: int, key: Key | None = None) -> None:
         if key is None:
@@ -514,6 +518,10 @@ class _Run:
                 for label in self.labels.values():
                     del label[len(self.flat) :]
                 raise
+            except TableLimitError:  # raised before the run stored anything
+                if not self.fallback:
+                    raise
+                self.frontier, self.chunk = None, CHUNK
         store = self.flat
         candidates, ends, edges, stuck = self._collect(i, end, canon)
         found = store.find_many(candidates)

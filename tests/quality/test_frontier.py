@@ -288,6 +288,23 @@ def test_a_depth_bound_stops_both_cores_at_the_same_level(depth: int) -> None:
     assert_same(*both(lambda: flip_ring(4), [bits_are_bits()], bounds=Bounds(max_depth=depth)))
 
 
+def test_auto_takes_the_python_core_when_a_look_up_table_would_outgrow_its_limit(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A model with many distinct values needs look-up tables beyond the numpy core's limit
+    (`frontier_tables._MAX_CELLS`, lowered here so that a small model reaches it): ``auto``
+    must not fail where the Python core completes, ``numpy`` says so."""
+    from protocol.checker import frontier_tables
+    from protocol.checker.frontier_tables import TableLimitError
+
+    monkeypatch.setattr(frontier_tables, "_MAX_CELLS", 1024)  # the pushes need 64 x 256
+    slow = explore(ours_model(3, 3), SAFETY, core="python")
+    auto = explore(ours_model(3, 3), SAFETY, core="auto")
+    assert_same(auto, slow)
+    with pytest.raises(TableLimitError):
+        explore(ours_model(3, 3), SAFETY, core="numpy")
+
+
 def test_a_property_is_not_evaluated_past_its_verdict_in_a_batch() -> None:
     """The Python core stops evaluating a property at the state that decides it; one that
     would raise on a later state of the same level (here state 2, after the violation at
