@@ -92,10 +92,11 @@ class Coordinator:
         progress: Callable[[int, int], None] | None,
         transport: str,
         numpy: bool,
+        fallback: bool = False,
     ) -> None:
         self.model, self.props, self.k, self.bounds = model, props, workers, bounds
         self.symmetry, self.progress, self.transport = symmetry, progress, transport
-        self.numpy = numpy
+        self.numpy, self.fallback = numpy, fallback
         steps = getattr(model, "steps", None)
         self.tables: dict[str, Table] = (
             {name: getattr(steps, name) for name in TABLES} if isinstance(steps, LocalSteps) else {}
@@ -155,7 +156,7 @@ class Coordinator:
                 if self.tables:
                     worker.share(self.tables)
                 if self.numpy:
-                    worker.use_numpy()
+                    worker.use_numpy(fallback=self.fallback)
                 worker.serve()
 
             proc = ctx.Process(target=body, name=f"rolltrack-worker-{me}", daemon=True)

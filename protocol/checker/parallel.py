@@ -143,6 +143,7 @@ def explore_parallel(
         progress=progress,
         transport=transport,
         numpy=numpy,
+        fallback=(core or "auto") == "auto",
     )
     return search.run()
 

@@ -32,7 +32,7 @@ import numpy as np
 import numpy.typing as npt
 
 from protocol.checker.exchange import PipeExchange, ShmExchange
-from protocol.checker.frontier_tables import distinct_rows
+from protocol.checker.frontier_tables import TableLimitError, distinct_rows
 from protocol.checker.model import OVERFLOW, Key, Model
 from protocol.checker.partition_numpy import Rows
 from protocol.checker.properties import Kind, Property
@@ -129,6 +129,7 @@ class Worker:
         self.home = os.getppid()
         self.times = dict.fromkeys(PHASES, 0.0)  # wall seconds
         self.rows: Rows | None = None  # the numpy core's successors (`use_numpy`)
+        self.fallback = False
         self.cpu = dict.fromkeys(PHASES, 0.0)  # CPU seconds of this process
         self.by_name: dict[str, Table] = {}
 
@@ -151,9 +152,11 @@ class Worker:
         for name, values in sync.items():
             learn(self.by_name[name], values)
 
-    def use_numpy(self) -> None:
-        """Expand with the numpy core (after `share`: its tables intern shared values)."""
+    def use_numpy(self, *, fallback: bool = False) -> None:
+        """Expand with the numpy core (after `share`: its tables intern shared values);
+        ``fallback`` (core auto): state by state once a look-up table cannot grow."""
         self.rows = Rows(self.model, self.store, self.symmetry)
+        self.fallback = fallback
 
     # -- the loop --------------------------------------------------------------------------
     def serve(self) -> None:
@@ -292,8 +295,15 @@ class Worker:
         at = _now()
         lo, hi = self.frontier
         k, me = self.k, self.me
+        level = None
         if self.rows is not None:
-            level = self.rows.expand(lo, hi, k=k, me=me, stop=self._stopped)
+            try:
+                level = self.rows.expand(lo, hi, k=k, me=me, stop=self._stopped)
+            except TableLimitError:  # raised before anything was stored
+                if not self.fallback:
+                    raise
+                self.rows = None  # core auto: state by state from here on
+        if level is not None:
             stuck: list[tuple[str, int]] = []
             for s in level.stuck:
                 stuck += self._deadlocked(self.store.key(s), s * k + me, stuck)

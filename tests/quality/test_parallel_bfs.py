@@ -225,6 +225,25 @@ def test_an_overflow_that_is_a_workers_first_state_keeps_its_store_flat() -> Non
         assert summary(check(make(), [small], workers=2, core=core)) == summary(serial), core
 
 
+def test_auto_workers_go_on_when_a_look_up_table_would_outgrow_its_limit(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """As the serial ``auto``: a numpy worker whose look-up table would outgrow its limit
+    (lowered here, inherited by the forked workers) expands state by state from there on,
+    with the serial counts and verdicts; ``core`` numpy raises it."""
+    from bench.spin.run import ours_model
+    from protocol.checker import frontier_tables
+    from protocol.checker.frontier_tables import TableLimitError
+    from specs.election import election_properties
+
+    props = [p for p in election_properties() if not p.kind.liveness]
+    serial = check(ours_model(3, 3), props)
+    monkeypatch.setattr(frontier_tables, "_MAX_CELLS", 1024)  # the pushes need 64 x 256
+    assert summary(check(ours_model(3, 3), props, workers=2)) == summary(serial)
+    with pytest.raises(TableLimitError):
+        explore_parallel(ours_model(3, 3), props, workers=2, core="numpy")
+
+
 def test_shared_memory_catches_the_bug_and_leaves_no_segment() -> None:
     from glob import glob
 
