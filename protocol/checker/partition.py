@@ -20,6 +20,7 @@ them is the same everywhere, and the coordinator decodes any of them for traces.
 from __future__ import annotations
 
 import os
+import pickle
 import resource
 import signal
 import struct
@@ -181,7 +182,8 @@ class Worker:
             return
         except BaseException as err:
             try:
-                self.ctl.send(("error", err))
+                pickle.loads(pickle.dumps(err))  # the coordinator must rebuild it, not only
+                self.ctl.send(("error", err))  # read it (a constructor of two arguments)
             except Exception:
                 self.ctl.send(("error", RuntimeError(f"{type(err).__name__}: {err}")))
 

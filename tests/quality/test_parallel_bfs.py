@@ -342,6 +342,29 @@ def test_a_failing_worker_raises_its_error_here() -> None:
         check(_Doomed(system, fail).system, props, workers=2)
 
 
+class _TwoPartError(Exception):
+    """An error whose constructor takes two arguments: it pickles, but does not unpickle."""
+
+    def __init__(self, what: str, where: str) -> None:
+        super().__init__(f"{what} at {where}")
+
+
+def test_a_worker_s_error_that_does_not_unpickle_is_still_said() -> None:
+    """A property that raises, in the workers' labelling, an error pickle cannot rebuild:
+    the search stops with its type and message, not with the unpickling's TypeError."""
+
+    def both_flipped(view: Any) -> bool:
+        if view.modules[0][0] == 1 and view.modules[1][0] == 1:
+            raise _TwoPartError("both flipped", "a worker")
+        return True
+
+    with pytest.raises(_TwoPartError):
+        check(_system(3), [always("never both flipped", both_flipped)])
+    for core in ("auto", "python"):
+        with pytest.raises(RuntimeError, match="_TwoPartError: both flipped at a worker"):
+            check(_system(3), [always("never both flipped", both_flipped)], workers=2, core=core)
+
+
 def test_ctrl_c_stops_every_worker_with_a_partial_result(tmp_path: Path) -> None:
     once = tmp_path / "sent"
     home = os.getpid()
