@@ -84,8 +84,9 @@ def _timeouts(study: Study, rows: Sequence[Row]) -> str:
     for (n, d, _), (r, *_) in _by(rows, "modules", "delay", "period").items():
         formula = str(r["formula"]) if n >= 3 else "1 (no FT&BK off a loop)"
         lines.append(
-            f"| {n} | {d} | {r['used_period']} | {r['found']} | {formula} | {r['configurations']} | "
-            f"{r['states']:,} | {_cpu(r):.1f} | {float(r['seconds']):.1f} |"
+            f"| {n} | {d} | {r['used_period']} | {r['found']} | {formula} | "
+            f"{r['configurations']} | {r['states']:,} | {_cpu(r):.1f} | "
+            f"{float(r['seconds']):.1f} |"
         )
     return "\n".join(lines)
 

@@ -111,9 +111,7 @@ def test_resuming_skips_the_cells_already_done(client: Any, tmp_path: Path) -> N
 
 
 def test_a_failing_cell_is_recorded_and_run_again_on_resume(client: Any, tmp_path: Path) -> None:
-    sweep = parse(
-        'study = "calibrate"\n[grid]\nbusy = 0\nindex = [1, 2]\nfail = [false, true]\n'
-    )
+    sweep = parse('study = "calibrate"\n[grid]\nbusy = 0\nindex = [1, 2]\nfail = [false, true]\n')
     summary = run_sweep(sweep, tmp_path / "out", client=client)
     assert (summary.ok, summary.failed) == (2, 2)
     errors = [r["error"] for r in read_rows(tmp_path / "out") if r["status"] == "error"]
