@@ -17,7 +17,8 @@ their fields are those functions' parameters, with the CLI's ranges:
   a `specs.analysis_config.RingSizeAnalysisConfig` run by `specs.analyses.ringsize`
   (its ``sample`` is the sweep's ``runs``);
 - ``recover`` (a sim scenario): `sim.scenarios.recover.run` of a
-  `sim.scenarios.configs.RecoverConfig`, as `sim.scenarios.sweep` grids it;
+  `sim.scenarios.configs.RecoverConfig` (the long tests of `tests/sim/test_recover_sweep.py`
+  run their grids through it too);
 - ``calibrate``: spins a core for ``busy`` seconds (the scheduler's overhead; failure injection).
 
 Heavy modules are imported inside the runs, on the worker (the configurations load without
@@ -200,14 +201,34 @@ def _recover(c: Mapping[str, Any]) -> Figures:
     from sim.scenarios.recover import run
 
     result = run(_RECOVER.build(c)).to_json()
-    figures = {
-        "success": bool(result["success"]),
-        "elected": bool(result["elected"]),
-        "time_to_stand": result.get("time_to_stand"),
-        "time_to_roll": result.get("time_to_roll"),
-        "plan": result.get("table"),
-    }
+    figures = {name: result.get(source) for name, source in _RECOVER_FIGURES.items()}
+    figures["success"] = bool(result["success"])
+    figures["elected"] = bool(result["elected"])
     return figures, None
+
+
+_RECOVER_FIGURES = {
+    "success": "success",
+    "elected": "elected",
+    "led_by": "leader",
+    "plan": "table",
+    "used_torque": "torque",
+    "terminated": "terminated",
+    "time_to_stand": "time_to_stand",
+    "time_to_roll": "time_to_roll",
+    "final_tilt": "final_tilt",
+    "toppled": "toppled",
+    "tracking_error": "tracking_error",
+    "overlaps": "overlaps",
+    "idle_relapses": "idle_relapses",
+    "real_time_factor": "real_time_factor",
+}
+"""The recover study's figures, by column, and the `RecoverResult` field each is: the module
+that led, the plan and the joint torque actually used (the configuration's ``leader``,
+``table`` and ``torque`` may be None: elected, or the default), the times (``terminated``:
+the leader's sequence ended), and what the findings check beside success (the loop's tilt at
+the end, when it toppled, the worst joint lag, ramps overtaken, relapses to IDLE, the
+real-time factor)."""
 
 
 def _calibrate(c: Mapping[str, Any]) -> Figures:
@@ -369,7 +390,7 @@ STUDIES: dict[str, Study] = {
                 _RECOVER.field("torque", words={"default": None}),
                 _RECOVER.field("one_table"),
             ),
-            ("success", "elected", "time_to_stand", "time_to_roll", "plan"),
+            tuple(_RECOVER_FIGURES),
             _recover,
             "rates",
             seeded=True,

@@ -31,6 +31,7 @@ from sim.scenarios.config import NetworkConfig, ScenarioConfig, ScenarioError
 from sim.scenarios.configs import Outputs, RecoverConfig
 from sim.scenarios.engine import Engine, RunStats
 from sim.scenarios.hosted import (
+    STAND_TILT_DEG,
     Watch,
     hosted_engine,
     program_sensors,
@@ -40,6 +41,7 @@ from sim.scenarios.hosted import (
 from sim.scenarios.program import ProgramSetup, program_setup
 
 __all__ = [
+    "FLAT_TILT_DEG",
     "FPS",
     "ROLL_BOUND",
     "STARTUP_BOUND",
@@ -58,6 +60,8 @@ ROLL_BOUND = 5.0
 and to roll a module length (the gait rolls at over 0.5 m/s, `sim.scenarios.roll`)."""
 AFTER_ROLLED = 1.0
 """A run that succeeded goes on this long (simulated seconds), then stops."""
+FLAT_TILT_DEG = 80.0
+"""The axle this far from horizontal or more: the loop lies on its side (90: flat)."""
 FPS = 20.0
 """Frames of the video per simulated second, unless `Outputs.fps` says."""
 
@@ -97,6 +101,11 @@ class RecoverResult:
     closure_error_max: float
     final_tilt: float
     """The loop's axle from horizontal at the end, degrees (90: lying flat)."""
+    toppled: float | None
+    """When the loop, its axle once within `STAND_TILT_DEG` of horizontal, first lay on its
+    side again (axle over `FLAT_TILT_DEG`); None if it never did. A loop that topples is
+    seen fallen by the program, which recovers it again, so the tilt at the end alone does
+    not say whether it ever stood."""
     final_modes: tuple[str, ...]
     mismatches: int
     idle_relapses: int
@@ -133,6 +142,7 @@ class RecoverResult:
             ("bound", f"{self.bound:.1f} s"),
             ("result", "recovered and rolling" if self.success else "FAILED"),
             ("final tilt", f"{self.final_tilt:.1f}° (axle from horizontal)"),
+            ("toppled", at(self.toppled)),
             ("tracking", f"{self.tracking_error:.1f}° worst joint lag, {self.overlaps} overlaps"),
             ("loop closure", f"{self.closure_error_max * 1000:.2f} mm max"),
             ("real-time factor", f"{self.real_time_factor:.1f}x, program {self.program_share:.0%}"),
@@ -275,6 +285,7 @@ def _result(
         overlaps=overlaps,
         closure_error_max=stats.closure_error_max,
         final_tilt=recorder.tilts[-1],
+        toppled=toppled(recorder.times, recorder.tilts),
         final_modes=tuple(str(m) for m in watch.modes),
         mismatches=watch.mismatches,
         idle_relapses=watch.relapses,
@@ -285,6 +296,23 @@ def _result(
         ticks=engine.describe(),
         schedule=setup.describe(),
     )
+
+
+def toppled(times: Sequence[float], tilts: Sequence[float]) -> float | None:
+    """The first time in ``times`` at which the tilt is over `FLAT_TILT_DEG` after having
+    been within `STAND_TILT_DEG` (None if never).
+
+    >>> toppled([0, 1, 2, 3], [90.0, 10.0, 85.0, 90.0])
+    2
+    >>> toppled([0, 1], [90.0, 30.0]) is None
+    True
+    """
+    upright = False
+    for when, tilt in zip(times, tilts, strict=True):
+        upright = upright or tilt <= STAND_TILT_DEG
+        if upright and tilt > FLAT_TILT_DEG:
+            return when
+    return None
 
 
 def write_json(result: RecoverResult, path: Path) -> Path:

@@ -180,24 +180,29 @@ def test_configured_studies_take_their_ranges_and_refusals_from_the_typed_config
     assert [c.config["modules"] for c in parse(text.replace("[6, 8]", "6")).cells()] == [6]
 
 
-def test_the_recovery_sweep_files_grid_the_runs_of_the_sim_helper() -> None:
-    """``sweeps/recover_*.toml`` are `sim.scenarios.sweep`'s grids (the sim package cannot
-    import the sweep package, so its long tests keep their own loop over the same runs)."""
-    from sim.scenarios.sweep import grid
+def test_the_recovery_sweep_files_grid_the_runs_the_findings_count() -> None:
+    """``sweeps/recover_n6.toml``: both tables x both sides x (each of the 6 modules told it
+    leads, and elected) x 4 seeds; ``recover_n8_n10.toml``: the planned tables of 8 and 10
+    modules, both sides x each module told it leads, seed 0 (docs/findings.md, Simulation)."""
+    fields = ("modules", "table", "side", "leader", "torque", "seed")
 
-    fields = ("modules", "table", "side", "leader", "seed", "torque")
+    def runs(name: str) -> list[tuple[object, ...]]:
+        return [tuple(c.config[f] for f in fields) for c in load(SWEEPS / name).cells()]
 
-    def runs(configs: list[dict[str, object]]) -> set[tuple[object, ...]]:
-        return {tuple(c[f] for f in fields) for c in configs}
-
-    six = [c.config for c in load(SWEEPS / "recover_n6.toml").cells()]
-    helper = [
-        run
+    six = runs("recover_n6.toml")
+    expected = [
+        (6, table, side, leader, None, seed)
         for table in ("repaired", "printed")
-        for leaders in ("all", "elected")
-        for run in grid(6, table, leaders=leaders, seeds=range(4))
+        for side in ("left", "right")
+        for leader in (None, *range(6))
+        for seed in range(4)
     ]
-    assert len(six) == len(helper) == 112 and runs(six) == runs(helper)
-    planned = [c.config for c in load(SWEEPS / "recover_n8_n10.toml").cells()]
-    helper = [run for n in (8, 10) for run in grid(n, "planned", leaders="all")]
-    assert len(planned) == len(helper) == 36 and runs(planned) == runs(helper)
+    assert len(six) == 112 and sorted(six, key=repr) == sorted(expected, key=repr)
+    planned = runs("recover_n8_n10.toml")
+    expected = [
+        (n, "planned", side, leader, None, 0)
+        for n in (8, 10)
+        for side in ("left", "right")
+        for leader in range(n)
+    ]
+    assert len(planned) == 36 and sorted(planned, key=repr) == sorted(expected, key=repr)
