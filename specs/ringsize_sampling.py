@@ -65,14 +65,19 @@ class ErrorSample:
 
 
 def wilson(successes: int, trials: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson's score interval for a binomial proportion (``z`` = 1.96: 95%)."""
+    """Wilson's score interval for a binomial proportion (``z`` = 1.96: 95%). Its ends at
+    no successes and at all are exactly 0 and 1 (in floating point ``centre - half`` can
+    come out a hair above 0 or ``centre + half`` below 1, putting the estimate outside its
+    own interval)."""
     if trials <= 0 or not 0 <= successes <= trials:
         raise ValueError(f"need 0 <= successes <= trials and trials > 0, got {successes}/{trials}")
     p = successes / trials
     denominator = 1 + z * z / trials
     centre = (p + z * z / (2 * trials)) / denominator
     half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denominator
-    return max(0.0, centre - half), min(1.0, centre + half)
+    low = 0.0 if successes == 0 else max(0.0, centre - half)
+    high = 1.0 if successes == trials else min(1.0, centre + half)
+    return low, high
 
 
 def run_once(system: System, rng: random.Random, *, max_steps: int) -> tuple[View, int]:

@@ -45,6 +45,7 @@ __all__ = [
     "FPS",
     "ROLL_BOUND",
     "STARTUP_BOUND",
+    "TOPPLE_HOLD",
     "Outputs",
     "RecoverConfig",
     "RecoverResult",
@@ -62,6 +63,8 @@ AFTER_ROLLED = 1.0
 """A run that succeeded goes on this long (simulated seconds), then stops."""
 FLAT_TILT_DEG = 80.0
 """The axle this far from horizontal or more: the loop lies on its side (90: flat)."""
+TOPPLE_HOLD = 0.5
+"""Seconds the loop must stay on its side after standing for `toppled` to count it."""
 FPS = 20.0
 """Frames of the video per simulated second, unless `Outputs.fps` says."""
 
@@ -103,9 +106,9 @@ class RecoverResult:
     """The loop's axle from horizontal at the end, degrees (90: lying flat)."""
     toppled: float | None
     """When the loop, its axle once within `STAND_TILT_DEG` of horizontal, first lay on its
-    side again (axle over `FLAT_TILT_DEG`); None if it never did. A loop that topples is
-    seen fallen by the program, which recovers it again, so the tilt at the end alone does
-    not say whether it ever stood."""
+    side again (axle over `FLAT_TILT_DEG` for `TOPPLE_HOLD` seconds); None if it never did.
+    A loop that topples is seen fallen by the program, which recovers it again, so the tilt
+    at the end alone does not say whether it ever stood."""
     final_modes: tuple[str, ...]
     mismatches: int
     idle_relapses: int
@@ -298,20 +301,31 @@ def _result(
     )
 
 
-def toppled(times: Sequence[float], tilts: Sequence[float]) -> float | None:
-    """The first time in ``times`` at which the tilt is over `FLAT_TILT_DEG` after having
-    been within `STAND_TILT_DEG` (None if never).
+def toppled(
+    times: Sequence[float], tilts: Sequence[float], *, hold: float = TOPPLE_HOLD
+) -> float | None:
+    """When the tilt, having been within `STAND_TILT_DEG`, went over `FLAT_TILT_DEG` and
+    stayed there for ``hold`` seconds (the start of that stretch; None if it never did). A
+    loop folded on end into a block one module deep has no well-defined plane, and its axle
+    estimate can flip for a sample or two: that is not a topple.
 
-    >>> toppled([0, 1, 2, 3], [90.0, 10.0, 85.0, 90.0])
+    >>> toppled([0, 1, 2, 3], [90.0, 10.0, 85.0, 90.0], hold=1.0)
     2
+    >>> toppled([0, 1, 2, 3], [90.0, 10.0, 85.0, 10.0], hold=1.0) is None
+    True
     >>> toppled([0, 1], [90.0, 30.0]) is None
     True
     """
     upright = False
+    since: float | None = None
     for when, tilt in zip(times, tilts, strict=True):
-        upright = upright or tilt <= STAND_TILT_DEG
         if upright and tilt > FLAT_TILT_DEG:
-            return when
+            since = when if since is None else since
+            if when - since >= hold:
+                return since
+        else:
+            since = None
+        upright = upright or tilt <= STAND_TILT_DEG
     return None
 
 

@@ -84,6 +84,13 @@ def test_the_wilson_interval_matches_hand_computed_values() -> None:
     assert wilson(0, 10) == pytest.approx((0.0, 0.27753), abs=1e-5)
     assert wilson(5, 10) == pytest.approx((0.23659, 0.76341), abs=1e-5)
     assert wilson(10, 10) == pytest.approx((0.72247, 1.0), abs=1e-5)
+    # the estimate is inside its interval, the ends exact (floating point once put 10/10's
+    # upper end at 1 - 1e-16, and `rolltrack sweep report` drew a negative error bar)
+    for n in range(1, 300):
+        assert wilson(0, n)[0] == 0.0 and wilson(n, n)[1] == 1.0, n
+        for k in range(n + 1):
+            lo, hi = wilson(k, n)
+            assert lo <= k / n <= hi, (k, n)
     with pytest.raises(ValueError):
         wilson(3, 2)
 

@@ -10,7 +10,8 @@ data, not typed by hand:
 - Ring size: the sampled table (every number but the seconds);
 - Sweeps: which results are committed and how many cells each holds, the verdicts of 8 modules
   (how many settle right, of how many run) and what their cells cost, the timeout table to
-  n = 10.
+  n = 10, the six-port AC pass over 3 modules, the recovery rates' tables;
+- Simulation: the recovery counts and stand times of 6, 8 and 10 modules (from the rates).
 
 A folder not committed skips its tests; one holding part of its grid is checked on the cells
 it holds, and the Sweeps section's table of committed results says how many that is. The files
@@ -275,3 +276,84 @@ def test_the_findings_command_prints_the_committed_verdicts_and_refuses_bad_requ
         assert main(bad) == 2
         err = capsys.readouterr().err.strip()
         assert err.startswith("rolltrack: ") and "\n" not in err
+
+
+# -- the six-port AC pass and the recovery rates ------------------------------------------------
+
+
+AC_ROW = re.compile(r"^\| \d+ \| \d+ \| \d+ \| (?:P \+ D|\d+) \| (?:True|False) \|.*\|$", re.M)
+"""A row of an AC table (n, P, D, W, oriented first)."""
+
+
+def ac_rows(text: str) -> dict[str, list[str]]:
+    """The rows of the AC tables in ``text`` by (n, P, D, W, oriented): every cell but the
+    seconds."""
+    return {" ".join(cells(m[0])[:5]): cells(m[0])[:9] for m in AC_ROW.finditer(text)}
+
+
+def test_the_three_module_ac_pass_is_the_committed_sweep_s() -> None:
+    found = ok("ac_pass_n3")
+    text = " ".join(section("Sweeps").split())
+    links = Counter(len(str(r["topology"]).split()) for r in found)
+    assert set(links) <= {2, 3}  # three modules: paths (2 links) and triangles (3)
+    assert all(r["settled"] for r in found)
+    worst = max(int(r["worst"]) for r in found)
+    sentence = (
+        f"all {links[2]:,} paths and {links[3]:,} triangles settle after a link's removal "
+        f"within {worst} ticks"
+    )
+    assert sentence in text, sentence
+    states = sum(int(r["states"]) for r in found)
+    assert f"{states:,} states in all" in text, states
+    derived = ac_rows(report("ac_pass_n3"))
+    committed = ac_rows(section("Sweeps"))
+    assert derived and all(committed.get(k) == row for k, row in derived.items()), derived
+
+
+def recover_rows(name: str, **where: object) -> list[Row]:
+    return [r for r in ok(name) if all(r[k] == v for k, v in where.items())]
+
+
+def span(found: list[Row]) -> str:
+    """The range of the stand times of ``found``, as findings writes it (``37.5-37.9 s``)."""
+    stands = [float(r["time_to_stand"]) for r in found]
+    return f"{min(stands):.1f}-{max(stands):.1f} s"
+
+
+def test_the_recovery_rates_are_the_committed_sweeps_s() -> None:
+    sweeps = section("Sweeps")
+    for name in ("recover_n6", "recover_n8_n10"):
+        lines = report(name).splitlines()
+        assert len(lines) > 2 and all(line in sweeps for line in lines), name
+    text = " ".join(section("Simulation").split())
+    # six modules: both tables, every leader told by the oracle and elected
+    claims = []
+    for table in ("repaired", "printed"):
+        told = [r for r in recover_rows("recover_n6", table=table) if r["leader"] is not None]
+        chosen = recover_rows("recover_n6", table=table, leader=None)
+        assert len(told) == 48 and len(chosen) == 8, table
+        stood = sum(bool(r["success"]) for r in told), sum(bool(r["success"]) for r in chosen)
+        claims.append(
+            f"{stood[0]} of {len(told)} runs with the leader told by the checker's oracle"
+            if table == "repaired"
+            else f"{stood[0]} of {len(told)} and {stood[1]} of {len(chosen)} runs, standing "
+            f"{span(told + chosen)} after power-up"
+        )
+        if table == "repaired":
+            claims += [
+                f"{stood[1]} of {len(chosen)} with the leader elected",
+                f"the loop stands {span(told + chosen)} after power-up",
+            ]
+        assert all(r["overlaps"] == 0 for r in told + chosen), table
+    # ten modules stand with their plan's torque; eight topple whoever leads
+    ten = recover_rows("recover_n8_n10", modules=10)
+    eight = recover_rows("recover_n8_n10", modules=8)
+    (torque,) = {r["used_torque"] for r in eight}
+    claims += [
+        f"{sum(bool(r['success']) for r in ten)} of {len(ten)} runs (both sides x each of the "
+        f"10 modules as leader), standing {span(ten)} after power-up",
+        f"{sum(bool(r['success']) for r in eight)} of {len(eight)} with {torque} N m",
+    ]
+    assert all(r["toppled"] is not None and r["toppled"] < r["terminated"] for r in eight)
+    for claim in claims:
+        assert claim in text, claim
