@@ -357,3 +357,18 @@ def test_the_recovery_rates_are_the_committed_sweeps_s() -> None:
     assert all(r["toppled"] is not None and r["toppled"] < r["terminated"] for r in eight)
     for claim in claims:
         assert claim in text, claim
+
+
+def test_the_readme_s_recovery_table_is_the_committed_sweeps_s() -> None:
+    readme = (ROOT / "README.md").read_text()
+    for table, shown in (("repaired", "Table 3 repaired"), ("printed", "Table 3 printed + mirror")):
+        told = [r for r in recover_rows("recover_n6", table=table) if r["leader"] is not None]
+        chosen = recover_rows("recover_n6", table=table, leader=None)
+        stood = sum(bool(r["success"]) for r in told), sum(bool(r["success"]) for r in chosen)
+        cell = f"| {span(told + chosen)} | {stood[0]}/{len(told)}; {stood[1]}/{len(chosen)} "
+        assert f"| 6 | {shown}, " in readme and cell in readme, cell
+    ten = recover_rows("recover_n8_n10", modules=10)
+    cell = f"| {span(ten)} | {sum(bool(r['success']) for r in ten)}/{len(ten)}; "
+    assert cell in readme, cell
+    eight = recover_rows("recover_n8_n10", modules=8)
+    assert f"| 0/{len(eight)}: stands on end" in readme and not any(r["success"] for r in eight)
