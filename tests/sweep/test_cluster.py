@@ -138,7 +138,15 @@ def test_ctrl_c_leaves_a_complete_file_of_the_finished_cells(tmp_path: Path) -> 
     out = tmp_path / "out"
     rolltrack = Path(sys.executable).with_name("rolltrack")
     words = [str(rolltrack), "sweep", "run", str(sweep), "--out", str(out), "--workers", "1"]
-    proc = subprocess.Popen(words, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        words,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        # a test run in the background of a non-interactive shell inherits SIGINT ignored,
+        # and so would the sweep (as a backgrounded job should): Ctrl-C as at a terminal
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # noqa: PLW1509
+    )
     results = out / RESULTS
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline:
