@@ -201,10 +201,7 @@ def _recover(c: Mapping[str, Any]) -> Figures:
     from sim.scenarios.recover import run
 
     result = run(_RECOVER.build(c)).to_json()
-    figures = {name: result.get(source) for name, source in _RECOVER_FIGURES.items()}
-    figures["success"] = bool(result["success"])
-    figures["elected"] = bool(result["elected"])
-    return figures, None
+    return {name: result.get(source) for name, source in _RECOVER_FIGURES.items()}, None
 
 
 _RECOVER_FIGURES = {

@@ -22,6 +22,7 @@ n <= 4 are run again here, and must give the committed rows.
 from __future__ import annotations
 
 import re
+import statistics
 from collections import Counter
 from functools import cache
 from pathlib import Path
@@ -257,6 +258,12 @@ def test_the_timeout_table_to_ten_modules_is_the_committed_sweep_s(name: str) ->
     assert derived and set(derived) <= set(committed)
     for cell, row in derived.items():
         assert committed[cell] == row, cell
+    last = [r for r in ok(name) if (r["modules"], r["delay"]) == (10, 3)]
+    if last:  # the largest cell's cost, as the text says it
+        (r,) = last
+        text = " ".join(section("Sweeps").split())
+        cost = f"{float(r['cpu_seconds']):,.0f} CPU s"
+        assert cost in text and f"at most {float(r['peak_mb']):,.0f} MB" in text, cost
 
 
 def test_the_findings_command_prints_the_committed_verdicts_and_refuses_bad_requests(
@@ -298,6 +305,7 @@ def test_the_three_module_ac_pass_is_the_committed_sweep_s() -> None:
     assert set(links) <= {2, 3}  # three modules: paths (2 links) and triangles (3)
     assert all(r["settled"] for r in found)
     worst = max(int(r["worst"]) for r in found)
+    assert all(int(r["worst"]) == worst for r in found)  # each reaches it
     sentence = (
         f"all {links[2]:,} paths and {links[3]:,} triangles settle after a link's removal "
         f"within {worst} ticks"
@@ -305,6 +313,14 @@ def test_the_three_module_ac_pass_is_the_committed_sweep_s() -> None:
     assert sentence in text, sentence
     states = sum(int(r["states"]) for r in found)
     assert f"{states:,} states in all" in text, states
+    cpu = [float(r["cpu_seconds"]) for r in found if len(str(r["topology"]).split()) == 3]
+    hours = sum(float(r["cpu_seconds"]) for r in found) / 3600
+    peak = max(float(r["peak_mb"]) for r in found)
+    cost = (
+        f"{hours:.1f} CPU-hours ({statistics.mean(cpu):.2f} CPU s a triangle on average, "
+        f"{statistics.median(cpu):.2f} median, {max(cpu):.2f} at most;"
+    )
+    assert cost in text and f"at most {peak:.0f} MB a cell" in text, (cost, peak)
     derived = ac_rows(report("ac_pass_n3"))
     committed = ac_rows(section("Sweeps"))
     assert derived and all(committed.get(k) == row for k, row in derived.items()), derived
@@ -320,6 +336,23 @@ def span(found: list[Row]) -> str:
     return f"{min(stands):.1f}-{max(stands):.1f} s"
 
 
+def six(table: str) -> tuple[list[Row], list[Row]]:
+    """The six-module recovery runs of ``table``: with the leader told, and elected."""
+    runs = recover_rows("recover_n6", table=table)
+    return [r for r in runs if r["leader"] is not None], [r for r in runs if r["leader"] is None]
+
+
+def stood(found: list[Row]) -> str:
+    """``48 of 48``: the runs of ``found`` that stood and rolled, of all."""
+    return f"{sum(bool(r['success']) for r in found)} of {len(found)}"
+
+
+def toppled(eight: list[Row]) -> str:
+    """When the 8-module runs toppled (``12.00-12.35 s``)."""
+    at = [float(r["toppled"]) for r in eight]
+    return f"{min(at):.2f}-{max(at):.2f} s"
+
+
 def test_the_recovery_rates_are_the_committed_sweeps_s() -> None:
     sweeps = section("Sweeps")
     for name in ("recover_n6", "recover_n8_n10"):
@@ -327,48 +360,58 @@ def test_the_recovery_rates_are_the_committed_sweeps_s() -> None:
         assert len(lines) > 2 and all(line in sweeps for line in lines), name
     text = " ".join(section("Simulation").split())
     # six modules: both tables, every leader told by the oracle and elected
-    claims = []
-    for table in ("repaired", "printed"):
-        told = [r for r in recover_rows("recover_n6", table=table) if r["leader"] is not None]
-        chosen = recover_rows("recover_n6", table=table, leader=None)
+    runs = {table: six(table) for table in ("repaired", "printed")}
+    for table, (told, chosen) in runs.items():
         assert len(told) == 48 and len(chosen) == 8, table
-        stood = sum(bool(r["success"]) for r in told), sum(bool(r["success"]) for r in chosen)
-        claims.append(
-            f"{stood[0]} of {len(told)} runs with the leader told by the checker's oracle"
-            if table == "repaired"
-            else f"{stood[0]} of {len(told)} and {stood[1]} of {len(chosen)} runs, standing "
-            f"{span(told + chosen)} after power-up"
-        )
-        if table == "repaired":
-            claims += [
-                f"{stood[1]} of {len(chosen)} with the leader elected",
-                f"the loop stands {span(told + chosen)} after power-up",
-            ]
-        assert all(r["overlaps"] == 0 for r in told + chosen), table
+        assert all(r["overlaps"] == 0 and r["idle_relapses"] == 0 for r in told + chosen)
+    lags = {t: max(float(r["tracking_error"]) for r in a + b) for t, (a, b) in runs.items()}
+    told, chosen = runs["repaired"]
+    claims = [
+        f"{stood(told)} runs with the leader told by the checker's oracle",
+        f"{stood(chosen)} with the leader elected",
+        f"the loop stands {span(told + chosen)} after power-up",
+    ]
+    told, chosen = runs["printed"]
+    claims.append(f"{stood(told)} and {stood(chosen)} runs, standing {span(told + chosen)}")
     # ten modules stand with their plan's torque; eight topple whoever leads
     ten = recover_rows("recover_n8_n10", modules=10)
     eight = recover_rows("recover_n8_n10", modules=8)
     (torque,) = {r["used_torque"] for r in eight}
+    (ended,) = {f"{float(r['terminated']):.1f}" for r in eight}
+    assert all(r["toppled"] < r["terminated"] for r in eight)
     claims += [
-        f"{sum(bool(r['success']) for r in ten)} of {len(ten)} runs (both sides x each of the "
-        f"10 modules as leader), standing {span(ten)} after power-up",
-        f"{sum(bool(r['success']) for r in eight)} of {len(eight)} with {torque} N m",
+        f"{stood(ten)} runs (both sides x each of the 10 modules as leader), standing "
+        f"{span(ten)} after power-up",
+        f"{stood(eight)} with {torque} N m",
+        f"{toppled(eight)} after power-up in all {len(eight)} runs, before the sequence has "
+        f"ended ({ended} s)",
     ]
-    assert all(r["toppled"] is not None and r["toppled"] < r["terminated"] for r in eight)
     for claim in claims:
         assert claim in text, claim
+    # the Sweeps section's words on the same runs
+    seconds = [float(r["seconds"]) for r in ok("recover_n6")]
+    rates = [float(r["real_time_factor"]) for r in ok("recover_n6")]
+    words = " ".join(sweeps.split())
+    for claim in (
+        f"worst joint lag was {lags['repaired']:.1f}° with the repaired table and "
+        f"{lags['printed']:.0f}° with the printed one",
+        f"{min(seconds):.1f}-{max(seconds):.1f} s of wall time a run "
+        f"({min(rates):.1f}-{max(rates):.1f}x real time)",
+        f"all toppled, {toppled(eight)} after power-up",
+    ):
+        assert claim in words, claim
 
 
 def test_the_readme_s_recovery_table_is_the_committed_sweeps_s() -> None:
     readme = (ROOT / "README.md").read_text()
     for table, shown in (("repaired", "Table 3 repaired"), ("printed", "Table 3 printed + mirror")):
-        told = [r for r in recover_rows("recover_n6", table=table) if r["leader"] is not None]
-        chosen = recover_rows("recover_n6", table=table, leader=None)
-        stood = sum(bool(r["success"]) for r in told), sum(bool(r["success"]) for r in chosen)
-        cell = f"| {span(told + chosen)} | {stood[0]}/{len(told)}; {stood[1]}/{len(chosen)} "
+        told, chosen = six(table)
+        counts = f"{stood(told)}; {stood(chosen)}".replace(" of ", "/")
+        cell = f"| {span(told + chosen)} | {counts} "
         assert f"| 6 | {shown}, " in readme and cell in readme, cell
     ten = recover_rows("recover_n8_n10", modules=10)
-    cell = f"| {span(ten)} | {sum(bool(r['success']) for r in ten)}/{len(ten)}; "
+    cell = f"| {span(ten)} | {stood(ten).replace(' of ', '/')}; "
     assert cell in readme, cell
     eight = recover_rows("recover_n8_n10", modules=8)
-    assert f"| 0/{len(eight)}: stands on end" in readme and not any(r["success"] for r in eight)
+    cell = f"| 0/{len(eight)}: stands on end, topples out of its plane at {toppled(eight)}"
+    assert cell in readme and not any(r["success"] for r in eight), cell
