@@ -212,6 +212,13 @@ class Automaton(abc.ABC, Generic[S]):
     def step(self, state: S, event: Event) -> Outcomes[S]:
         """React to ``event``: one or more weighted outcomes."""
 
+    def reboot(self, state: S) -> S:
+        """What survives a power loss in ``state``: the state a reboot starts from (then
+        `Start`). Default: nothing, the initial state. A layer that keeps some of its state in
+        non-volatile memory returns it here (the recovery's progress, say); the checker's
+        reboot and the simulator's take it alike."""
+        return self.initial()
+
     def publish(self, state: S) -> Hashable:
         """The value other layers of the module see (default: nothing)."""
         return None
@@ -302,6 +309,9 @@ class Stack(Automaton[tuple[Hashable, ...]]):
 
     def publish(self, state: tuple[Hashable, ...]) -> Hashable:
         return tuple(layer.publish(s) for layer, s in zip(self.layers, state, strict=True))
+
+    def reboot(self, state: tuple[Hashable, ...]) -> tuple[Hashable, ...]:
+        return tuple(layer.reboot(s) for layer, s in zip(self.layers, state, strict=True))
 
     def describe(self, state: tuple[Hashable, ...]) -> str:
         return " | ".join(layer.describe(s) for layer, s in zip(self.layers, state, strict=True))

@@ -48,7 +48,7 @@ from protocol.automaton import Start as StartEvent
 from protocol.automaton import Tick as TickEvent
 from protocol.automaton import Update as UpdateEvent
 from protocol.network import Environment, Network, Order, Overflow
-from protocol.slots import CRASHED, NOT_STARTED, RECEIVE, SENSE, START, TICK, UPDATE
+from protocol.slots import CRASHED, NOT_STARTED, NOT_STARTED_ID, RECEIVE, SENSE, START, TICK, UPDATE
 from protocol.topology import Port
 
 __all__ = ["LocalSteps", "StepOut", "Table"]
@@ -111,6 +111,18 @@ class LocalSteps:
         self.pop_memo: dict[tuple[int, int], tuple[Any, int]] = {}
         self.push_memo: dict[tuple[int, int], int] = {}
         self.age_memo: dict[int, int] = {}
+        self.reboot_memo: dict[int, int] = {}
+
+    def rebooted(self, sid: int) -> int:
+        """The state a module in state ``sid`` reboots from (`Automaton.reboot`); the initial
+        state for one crashed or not started."""
+        if sid <= NOT_STARTED_ID:
+            return self.initial_id
+        found = self.reboot_memo.get(sid)
+        if found is None:
+            kept = self.automaton.reboot(self.states.values[sid])
+            found = self.reboot_memo[sid] = self.states.id(kept)
+        return found
 
     def step(self, sid: int, kind: int, arg: Any = None) -> tuple[StepOut, ...]:
         """The outcomes of event ``kind`` (a `protocol.slots` code) with ``arg`` on local

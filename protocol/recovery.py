@@ -54,6 +54,18 @@ Fixes (each off in the paper's reading, see ``docs/findings.md``):
 - ``hold``: a module acts on a step message only while its mode requests recovery; it keeps
   the latest one until then (its own accelerometer may report the fall a moment after the
   leader's did) and forgets it when the mode is anything else.
+- ``persist`` (the fault-tolerant program, not one of the paper's fixes): a module keeps the
+  progress of the sequence under way -- the last step it performed, its row, the plan's
+  side, whether it ended or (the leader) terminated -- in non-volatile memory
+  (`Recovery.reboot`), so a reboot loses only its timers and inputs. The joints hold the
+  pose of that step through the reboot (a labelled assumption: the servos keep their
+  position while the module's processor restarts). An input withdrawn mid-sequence (the
+  size or the leader, while a new epoch re-learns them) suspends the sequence instead of
+  cancelling it; only the mode layer cancels it (the loop opened, or it stood). A leader
+  that finds a sequence under way and nothing of its own in flight -- it rebooted, or has
+  just been told it leads again -- *resumes*: it sends its current message again (the
+  step, or `Done`), and only if it is the sequence's anchor (row 0: the rows are counted
+  from it, so nobody else may drive this sequence). Monitor fields survive a reboot too.
 
 A sequence cancelled or finished (the mode layer stops asking) leaves a module ready for the
 next one: a loop that falls again is recovered again. The mode layer numbers its requests
@@ -208,6 +220,9 @@ class Recovery(Automaton[RecoveryState]):
         When the leader starts the next step (`Advance`) and its timer lengths in ticks.
     sequence, retransmit, announce, check_size, hold
         The fixes (all off: the paper).
+    persist
+        Keep the sequence's progress across a reboot and resume it (see the module
+        docstring); needs ``sequence``, ``retransmit`` and RETURN or SETTLE.
     hop_limit
         Hop counts saturate here (a module's counter is finite). Every rule compares a hop
         count with N or the table's width, both below the default ``modules + 2``, so
@@ -230,6 +245,7 @@ class Recovery(Automaton[RecoveryState]):
         announce: bool = False,
         check_size: bool = False,
         hold: bool = False,
+        persist: bool = False,
         hop_limit: int | None = None,
     ) -> None:
         self.plans: dict[Side, Plan] = (
@@ -254,7 +270,12 @@ class Recovery(Automaton[RecoveryState]):
             )
         self.advance, self.period, self.settle = advance, period, settle
         self.sequence, self.retransmit, self.announce = sequence, retransmit, announce
-        self.check_size, self.hold = check_size, hold
+        self.check_size, self.hold, self.persist = check_size, hold, persist
+        if persist and (advance is Advance.TIMER or not sequence or retransmit is None):
+            raise AutomatonError(
+                "persist resumes a sequence by sending its current step again: it needs "
+                "sequence numbers, retransmission and RETURN or SETTLE"
+            )
         widest = max(p.modules for p in self.plans.values())
         self.hop_limit = widest + 2 if hop_limit is None else hop_limit
         if self.hop_limit <= widest:
@@ -266,6 +287,20 @@ class Recovery(Automaton[RecoveryState]):
 
     def publish(self, state: RecoveryState) -> Hashable:
         return Progress(state.step, state.ended, state.failed)
+
+    def reboot(self, state: RecoveryState) -> RecoveryState:
+        """With ``persist``: the sequence's progress and the monitors; else nothing."""
+        if not self.persist:
+            return self.initial()
+        return RecoveryState(
+            step=state.step,
+            hop=state.hop,
+            plan_side=state.plan_side,
+            ended=state.ended,
+            terminated=state.terminated,
+            faults=state.faults,
+            terminations=state.terminations,
+        )
 
     def describe(self, state: RecoveryState) -> str:
         who = f"leader N={state.size}" if state.leader else f"N={state.size or '?'}"
@@ -279,7 +314,7 @@ class Recovery(Automaton[RecoveryState]):
 
     def step(self, state: RecoveryState, event: Event) -> Outcomes[RecoveryState]:
         if isinstance(event, Start):
-            return stay(self.initial())
+            return stay(self.reboot(state))
         if isinstance(event, Update):
             return self._update(state, event)
         if isinstance(event, Sense):
@@ -301,11 +336,15 @@ class Recovery(Automaton[RecoveryState]):
         if event.layer == "election":
             leader = event.value is Status.LEADER
             if state.leader and not leader and state.step >= 0:
+                if self.persist:  # suspended: the next leader of this sequence resumes it
+                    return stay(self._suspend(state._replace(leader=False)))
                 return stay(self._reset(state._replace(leader=False)))  # leadership withdrawn
             return stay(state._replace(leader=leader))
         if event.layer == "ringsize":
             size = event.value if isinstance(event.value, int) and event.value >= 2 else 0
             if size < 2 and state.size >= 2 and state.step >= 0:
+                if self.persist:  # suspended while the size is learned again
+                    return stay(self._suspend(state._replace(size=0)))
                 return stay(self._reset(state._replace(size=0)))  # the loop is gone
             return self._release(state._replace(size=size))
         if event.layer == "modes":
@@ -332,6 +371,20 @@ class Recovery(Automaton[RecoveryState]):
     def _may_act(self, state: RecoveryState) -> bool:
         """Whether a step message can be acted on now (else ``hold`` keeps it)."""
         return not (self.hold and not state.requested)
+
+    @staticmethod
+    def _suspend(state: RecoveryState) -> RecoveryState:
+        """A sequence under way stops driving (no timer, nothing awaited) but keeps its
+        progress; a leader resumes it (`Recovery.resumes`)."""
+        return state._replace(wait=-1, retry=-1, awaiting=False)
+
+    def resumes(self, state: RecoveryState) -> bool:
+        """``persist``: a leader with every input, on a sequence under way that it anchors
+        (row 0), with nothing of its own in flight: it sends its current message again."""
+        inputs = state.leader and state.size >= 2 and state.requested
+        under_way = state.step >= 0 and state.hop == 0 and not state.ended and not state.failed
+        idle = not state.awaiting and state.wait < 0
+        return self.persist and inputs and under_way and idle and state.plan_side is not None
 
     def _reset(self, state: RecoveryState) -> RecoveryState:
         """Recovery cancelled or finished: keep what the module knows, forget the sequence."""
@@ -367,6 +420,9 @@ class Recovery(Automaton[RecoveryState]):
         if self.ready(state):
             assert state.side is not None
             return self._send_step(state._replace(hop=0, plan_side=state.side), 0)
+        if self.resumes(state):
+            resumed = state._replace(awaiting=True, retry=self._retry_period())
+            return stay(resumed, Note("recovery-resumed", state.step), self._resend(state))
         if not state.leader or state.step < 0 or state.failed:
             return stay(state)
         effects: list[Effect] = []
@@ -385,6 +441,9 @@ class Recovery(Automaton[RecoveryState]):
                     return stay(outcome.state, *effects, *outcome.effects)
                 return self._terminate(state, tuple(effects))
         return stay(state, *effects)
+
+    def _resend(self, state: RecoveryState) -> Send:
+        return Send(Port.BACK, self._current_message(state))
 
     def _current_message(self, state: RecoveryState) -> Hashable:
         if self.announce and state.terminated:

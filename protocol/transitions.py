@@ -107,8 +107,10 @@ class Transitions:
         return self._apply(p, vec, module, UPDATE, (layer, value))
 
     def start_afresh(self, p: Fraction, vec: list[int], module: int) -> Vectors:
-        """``vec`` after ``module`` starts from the automaton's initial state (a restart, a
-        reboot): its outcomes, weighted (None where a channel overflowed)."""
+        """``vec`` after ``module`` starts afresh (a restart, a reboot): from what its state
+        keeps across a power loss (`protocol.automaton.Automaton.reboot`; the initial state
+        unless a layer keeps something, and always for a crashed module), then `Start`: its
+        outcomes, weighted (None where a channel overflowed)."""
         return self._apply(p, vec, module, START, None, fresh=True)
 
     def _apply(
@@ -124,7 +126,7 @@ class Transitions:
         """Run one event on module ``m`` of ``vec``; None stands for an overflowed channel."""
         if vec is None:
             return [(p, None)]
-        sid = self._initial_id if fresh else vec[m]
+        sid = self.steps.rebooted(vec[m]) if fresh else vec[m]
         outs = self._step_memo.get((sid, kind, arg)) or self._step(sid, kind, arg)
         if len(outs) == 1:  # the common, certain case: no Fraction arithmetic
             return [(p, self._certain(vec, m, outs[0]))]

@@ -186,7 +186,10 @@ class Bridge(Generic[S]):
             self.feed(module, Start(), now)
 
     def restart(self, module: int, now: float) -> None:
-        """One module reboots (``Start``): its state is reset; messages in flight stay."""
+        """One module reboots: it keeps what its program keeps across a power loss
+        (`protocol.automaton.Automaton.reboot`, as the checker's reboot does), then ``Start``;
+        messages in flight stay."""
+        self.states[module] = self.automaton.reboot(self.states[module])
         self.feed(module, Start(), now)
 
     def command(self, module: int, cmd: Hashable, now: float) -> None:

@@ -67,6 +67,7 @@ from specs.world import Oracle, World, WorldSystem
 
 __all__ = [
     "FAULTS",
+    "READINGS",
     "Requester",
     "recovery_automaton",
     "recovery_program",
@@ -77,6 +78,9 @@ __all__ = [
 
 FAULTS = ("loss", "dup", "restart", "restart-leader", "open")
 """The faults ``--faults`` can inject (one of each at most)."""
+
+READINGS = ("paper", "fixed", "resilient")
+"""The readings of recovery: the paper's, every fix, and the fault-tolerant program's."""
 
 
 class Requester(Automaton[bool]):
@@ -120,11 +124,13 @@ def recovery_automaton(
     settle: int = 0,
     retransmit: int | None = None,
 ) -> Recovery:
-    """The paper's recovery (``reading="paper"``) or with every fix (``"fixed"``), on a toy
-    table of ``steps`` steps; the fixed reading retransmits only given ``retransmit``."""
-    if reading not in ("paper", "fixed"):
-        raise SpecError(f"reading must be paper or fixed, got {reading!r}")
-    fixed = reading == "fixed"
+    """The paper's recovery (``reading="paper"``), with every fix (``"fixed"``), or the
+    fault-tolerant program's (``"resilient"``: every fix, and the progress kept across a
+    reboot, `protocol.recovery.Recovery` ``persist``), on a toy table of ``steps`` steps;
+    the fixed readings retransmit only given ``retransmit``."""
+    if reading not in READINGS:
+        raise SpecError(f"reading must be one of {', '.join(READINGS)}, got {reading!r}")
+    fixed = reading != "paper"
     if fixed and advance is Advance.TIMER:
         raise SpecError("the fixed recovery advances on returns: use `advance` return|settle")
     return Recovery(
@@ -137,6 +143,7 @@ def recovery_automaton(
         announce=fixed,
         check_size=fixed,
         hold=fixed,
+        persist=reading == "resilient",
     )
 
 
@@ -169,7 +176,10 @@ def recovery_system(
     ``delay`` is the delivery deadline (None: untimed). ``believed`` is the N every module is
     told (default ``n``). ``faults`` draws from `FAULTS`, one of each: a lost message, a
     duplicated one, a reboot of module 1 (``restart``) or of the leader, the loop opening
-    at any link. A rebooted module is not told the leader or the size again. Faults strike
+    at any link. A rebooted module is not told the leader or the size again, unless its
+    recovery keeps its progress across a reboot (``persist``, the fault-tolerant program,
+    whose membership epochs run ring size and election again after a reboot: the oracles
+    stand in for them and tell it again). Faults strike
     mid-sequence: after the first step is performed and before any module has ended.
     ``wrap`` wraps the program every module runs (a lossy receiver, say).
     """
@@ -211,7 +221,7 @@ def recovery_system(
         world=world,
         network=network,
         environment=environment,
-        tell_on_restart=False,
+        tell_on_restart=recovery.persist,
         fault_window=_under_way,
         window_changes=True,
     )
@@ -304,7 +314,11 @@ def recovery_properties(last: int, *, leader: int | None = 0) -> list[Property]:
 class RecoveryConfig(ModelConfig):
     """``rolltrack check recovery``: hop-counted recovery on a ring (leader and size given)."""
 
-    reading: str = option("paper", "the paper, or every fix", choices=("paper", "fixed"))
+    reading: str = option(
+        "paper",
+        "the paper, every fix, or the fault-tolerant program's (progress kept across reboots)",
+        choices=READINGS,
+    )
     advance: str | None = option(
         None,
         "when the leader starts the next step (default: timer for the paper, settle fixed)",
@@ -334,7 +348,7 @@ def _honoured(args: RecoveryConfig, advance: Advance) -> None:
         raise SpecError(f"`period` times `advance` timer; `advance` {advance.value} never reads it")
     if args.settle is not None and advance is not Advance.SETTLE:
         raise SpecError(f"`settle` is `advance` settle's; `advance` {advance.value} never reads it")
-    if args.retransmit is not None and args.reading != "fixed":
+    if args.retransmit is not None and args.reading == "paper":
         raise SpecError("`retransmit` is one of the fixes: give `reading` fixed")
     for flag in ("`period`", "`settle`", "`retransmit`"):
         cap(flag, getattr(args, flag.strip("`")), high=10_000, why="a timer a module keeps")

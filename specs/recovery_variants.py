@@ -11,6 +11,15 @@
   instead of passing it on, so a retransmission never gets round (*the leader terminates*,
   after a loss).
 
+Variants of the fault-tolerant program's rules (``persist``, built on the resilient reading):
+
+- `Bug.FORGETS_STEP`: a reboot keeps the sequence's side and row but not the last step
+  performed (*ends only after every module performed the last step*, after a reboot);
+- `Bug.NO_RESUME`: progress is kept, but a rebooted leader never resumes the sequence
+  (*the leader terminates*, after the leader reboots: a fair lasso);
+- `Bug.RESUME_NEXT`: a resuming leader starts the step after its current one instead of
+  sending its current one again (*skew at most one step*, after the leader reboots).
+
 `buggy_recovery` builds each on the fixed or paper reading it breaks; `BUG_FAULTS` is the
 fault that exposes it.
 """
@@ -23,7 +32,7 @@ from protocol.automaton import Outcomes, stay
 from protocol.plan import Plan
 from protocol.recovery import Advance, Recovery, RecoveryState, StepMsg
 
-__all__ = ["BUG_FAULTS", "Bug", "buggy_recovery"]
+__all__ = ["BUG_FAULTS", "PERSISTENT", "Bug", "buggy_recovery"]
 
 
 class Bug(enum.Enum):
@@ -31,6 +40,9 @@ class Bug(enum.Enum):
     EARLY_TERMINATION = "early-termination"
     ANY_RETURN = "any-return"
     DROP_CURRENT = "drop-current"
+    FORGETS_STEP = "forgets-step"
+    NO_RESUME = "no-resume"
+    RESUME_NEXT = "resume-next"
 
 
 BUG_FAULTS: dict[Bug, tuple[str, ...]] = {
@@ -38,6 +50,9 @@ BUG_FAULTS: dict[Bug, tuple[str, ...]] = {
     Bug.EARLY_TERMINATION: (),
     Bug.ANY_RETURN: ("dup",),
     Bug.DROP_CURRENT: ("loss",),
+    Bug.FORGETS_STEP: ("restart",),
+    Bug.NO_RESUME: ("restart-leader",),
+    Bug.RESUME_NEXT: ("restart-leader",),
 }
 """The fault each bug needs to show (none: it shows on a fault-free run)."""
 
@@ -75,17 +90,41 @@ class _DropCurrent(Recovery):
         return super()._step_message(state, msg)
 
 
+class _ForgetsStep(Recovery):
+    def reboot(self, state: RecoveryState) -> RecoveryState:
+        return super().reboot(state)._replace(step=-1)
+
+
+class _NoResume(Recovery):
+    def resumes(self, state: RecoveryState) -> bool:
+        return False
+
+
+class _ResumeNext(Recovery):
+    def _tick(self, state: RecoveryState) -> Outcomes[RecoveryState]:
+        if self.resumes(state) and state.step < self.last and not state.terminated:
+            return self._send_step(state, state.step + 1)
+        return super()._tick(state)
+
+
 _CLASSES: dict[Bug, type[Recovery]] = {
     Bug.OWN_HOP: _OwnHop,
     Bug.EARLY_TERMINATION: _EarlyTermination,
     Bug.ANY_RETURN: _AnyReturn,
     Bug.DROP_CURRENT: _DropCurrent,
+    Bug.FORGETS_STEP: _ForgetsStep,
+    Bug.NO_RESUME: _NoResume,
+    Bug.RESUME_NEXT: _ResumeNext,
 }
+
+PERSISTENT = frozenset({Bug.FORGETS_STEP, Bug.NO_RESUME, Bug.RESUME_NEXT})
+"""The bugs of the fault-tolerant program's rules (built with ``persist``)."""
 
 
 def buggy_recovery(bug: Bug, modules: int, *, steps: int = 3, delay: int = 1) -> Recovery:
-    """``bug`` on the reading it breaks: the fixed one (settle) for the last two, whose
-    faults the fixes are meant to survive; the paper's (return) for the first two."""
+    """``bug`` on the reading it breaks: the paper's (return) for the first two; the fixed
+    one (settle) for the next two, whose faults the fixes are meant to survive; the
+    resilient one (settle, ``persist``) for the fault-tolerant program's."""
     plan = Plan.toy(modules=modules, steps=steps)
     if bug in (Bug.OWN_HOP, Bug.EARLY_TERMINATION):
         return _CLASSES[bug](plan, advance=Advance.RETURN)
@@ -98,4 +137,5 @@ def buggy_recovery(bug: Bug, modules: int, *, steps: int = 3, delay: int = 1) ->
         announce=True,
         check_size=True,
         hold=True,
+        persist=bug in PERSISTENT,
     )

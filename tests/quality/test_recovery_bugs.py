@@ -17,6 +17,9 @@ CAUGHT = {
     Bug.EARLY_TERMINATION: ("terminates after every module performed the last step", 7),
     Bug.ANY_RETURN: ("skew at most one step", 8),
     Bug.DROP_CURRENT: ("the leader terminates", 17),
+    Bug.FORGETS_STEP: ("ends only after every module performed the last step", 15),
+    Bug.NO_RESUME: ("the leader terminates", 15),
+    Bug.RESUME_NEXT: ("skew at most one step", 3),
 }
 
 

@@ -149,6 +149,12 @@ FAULTS: dict[tuple[str, Advance, str], tuple[int, dict[str, int]]] = {
         {ENDS_EARLY: 15, ALL_END: 15, SKEW: 7, TERMINATES: 15},
     ),
     ("fixed", Advance.SETTLE, "open"): (222, {ALL_END: 28, TERMINATES: 18}),
+    # the fault-tolerant program's recovery: progress kept across a reboot, resumed by the leader
+    ("resilient", Advance.SETTLE, "loss"): (169, {}),
+    ("resilient", Advance.SETTLE, "dup"): (351, {}),
+    ("resilient", Advance.SETTLE, "restart"): (148, {}),
+    ("resilient", Advance.SETTLE, "restart-leader"): (349, {}),
+    ("resilient", Advance.SETTLE, "open"): (222, {ALL_END: 28, TERMINATES: 18}),
 }
 
 
@@ -161,6 +167,36 @@ def test_each_fault_breaks_what_the_findings_say_and_the_fixes_survive_loss_and_
         3, reading, advance, 1, steps=3, period=3, settle=1, retransmit=4, faults=(fault,)
     )
     assert (result.states, _violated(result)) == FAULTS[case]
+
+
+@pytest.mark.parametrize("n", [3, 4, 5, pytest.param(6, marks=pytest.mark.long)])
+def test_kept_progress_and_a_resuming_leader_survive_every_fault_but_an_opened_loop(n: int) -> None:
+    # The resilient reading (Recovery persist): a lost message, a duplicate, a module's
+    # reboot and the leader's, all four in one run (each once, mid-sequence), D = 1: every
+    # property holds (5,456 / 12,620 / 25,127 / 45,135 states for 3 / 4 / 5 / 6 modules).
+    # `rolltrack check recovery --reading resilient --faults loss,dup,restart,restart-leader`
+    every = ("loss", "dup", "restart", "restart-leader")
+    result = _check(
+        n, "resilient", Advance.SETTLE, 1, steps=3, settle=1, faults=every, retransmit=n + 1
+    )
+    assert _violated(result) == {}
+    assert result.states == {3: 5_456, 4: 12_620, 5: 25_127, 6: 45_135}[n]
+
+
+@pytest.mark.long
+def test_untimed_kept_progress_survives_a_reboot_of_the_leader_on_four_modules() -> None:
+    # No delivery deadline: every schedule of 4 modules, the leader rebooting mid-sequence.
+    result = _check(
+        4,
+        "resilient",
+        Advance.SETTLE,
+        None,
+        steps=3,
+        settle=1,
+        retransmit=5,
+        faults=("restart-leader",),
+    )
+    assert _violated(result) == {} and result.states == 181_608
 
 
 @pytest.mark.parametrize("believed", [3, 5])
