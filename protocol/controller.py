@@ -48,6 +48,7 @@ from protocol.ac import AdaptiveCommunication
 from protocol.automaton import Automaton, Stack
 from protocol.bounds import ac_lag, min_period, min_quiet, min_timeout
 from protocol.election import Election, Rounds
+from protocol.epoch import Epoched, Epochs
 from protocol.hormone import Forward, Hormone
 from protocol.layers import Gated, Given
 from protocol.modes import Mode, Modes, ModesState
@@ -123,6 +124,13 @@ class ControllerConfig:
     fixed_detection
         Loop detection with the fixes of the findings (fresh numbers, flag cleared off a
         loop, oriented connection types); off is the paper's Table 2.
+    epochs, rejoin
+        The fault-tolerant program's membership epochs (`protocol.epoch`, off by default):
+        ring size, election and recovery run inside numbered runs, a module without an epoch
+        (it rebooted) asks to be let in every ``rejoin`` ticks (default: ``circuit + 1``), a
+        change of the loop starts a new run, and recovery keeps its progress across reboots
+        and epochs (`protocol.recovery.Recovery` ``persist``). Needs every protocol layer
+        (no oracles for size and leader) and a recovery that advances on returns.
     types, sizes, leaders
         `Source` of the connection types, the size and the leader.
     check
@@ -154,6 +162,8 @@ class ControllerConfig:
     roll_before_size: bool = False
     switch_at_landing: bool = True
     fixed_detection: bool = True
+    epochs: bool = False
+    rejoin: int | None = None
     types: Source = Source.PROTOCOL
     sizes: Source = Source.PROTOCOL
     leaders: Source = Source.PROTOCOL
@@ -168,6 +178,16 @@ class ControllerConfig:
             raise ControllerError(f"modules must be at least 2, got {self.modules}")
         if self.advance is Advance.TIMER and self.retransmit is not None:
             raise ControllerError("retransmit needs advance RETURN or SETTLE (a return is the ack)")
+        if self.epochs and (self.advance is Advance.TIMER or not self.sequence):
+            raise ControllerError(
+                "epochs resume a recovery by resending its step: they need advance RETURN or "
+                "SETTLE and sequence numbers"
+            )
+        if self.epochs and Source.ORACLE in (self.sizes, self.leaders):
+            raise ControllerError(
+                "epochs rerun ring size and election: sizes and leaders must "
+                "be the protocols, not oracles"
+            )
         defaults = self._defaults()
         for name, value in defaults.items():
             if getattr(self, name) is None:
@@ -188,6 +208,7 @@ class ControllerConfig:
             "quiet": min_quiet(n, d),
             "election_ids": n,
             "retransmit": self.circuit + 1 if self.advance is not Advance.TIMER else None,
+            "rejoin": self.circuit + 1,
         }
 
     @property
@@ -233,6 +254,11 @@ class ControllerConfig:
                 )
 
     # -- variants -----------------------------------------------------------------------------
+    @classmethod
+    def resilient(cls, **changes: Any) -> ControllerConfig:
+        """The fault-tolerant program: every fix, with membership epochs (see ``epochs``)."""
+        return cls(**{"epochs": True, **changes})
+
     @classmethod
     def paper(cls, **changes: Any) -> ControllerConfig:
         """The paper's program as written (Table 2, Pseudocode 1, section 4 on a timer)."""
@@ -305,34 +331,40 @@ def program(config: ControllerConfig) -> Stack:
             source="ac" if config.types is Source.PROTOCOL else TYPE_ORACLE,
         )
     )
-    if config.sizes is Source.PROTOCOL:
-        layers.append(Gated(RingSize(ids=config.ids, quiet=config.quiet), gate="hormone"))
+    if config.epochs:
+        assert config.rejoin is not None
+        layers.append(Epochs(retry=config.rejoin))
+    size_protocol = RingSize(ids=config.ids, quiet=config.quiet)
+    if config.epochs:
+        layers.append(Epoched(size_protocol, restart="gate"))
+    elif config.sizes is Source.PROTOCOL:
+        layers.append(Gated(size_protocol, gate="hormone"))
     else:
         layers.append(Given("ringsize", source=SIZE_ORACLE, gate="hormone"))
     if config.leaders is Source.PROTOCOL:
-        layers.append(
-            Election(
-                size=None,
-                ids=config.election_ids,
-                rounds=config.rounds,
-                hop_limit=config.modules + 2,
-            )
+        election = Election(
+            size=None,
+            ids=config.election_ids,
+            rounds=config.rounds,
+            hop_limit=config.modules + 2,
         )
+        layers.append(Epoched(election, restart="fresh") if config.epochs else election)
     else:
         layers.append(Given("election", source=LEADER_ORACLE, gate="hormone"))
-    layers.append(
-        Recovery(
-            config.plan_set(),
-            advance=config.advance,
-            period=config.step_period,
-            settle=config.settle,
-            sequence=config.sequence,
-            retransmit=config.retransmit,
-            announce=config.announce,
-            check_size=config.check_size,
-            hold=config.hold,
-        )
+    recovery = Recovery(
+        config.plan_set(),
+        advance=config.advance,
+        period=config.step_period,
+        settle=config.settle,
+        sequence=config.sequence,
+        retransmit=config.retransmit,
+        announce=config.announce,
+        check_size=config.check_size,
+        hold=config.hold,
+        persist=config.epochs,
+        start_wait=config.circuit + 1 if config.epochs else 0,
     )
+    layers.append(Epoched(recovery, restart="keep") if config.epochs else recovery)
     layers.append(
         Modes(
             fallthrough=config.fallthrough,
@@ -353,6 +385,8 @@ def layer_state(stack: Stack, state: Any, name: str) -> Any:
         if layer.name == name:
             if isinstance(layer, Gated):
                 return s[1] if s[0] else None
+            if isinstance(layer, Epoched):
+                return None if layer.restart == "gate" and s[0] is None else s[1]
             return s
     return None
 

@@ -223,6 +223,12 @@ class Recovery(Automaton[RecoveryState]):
     persist
         Keep the sequence's progress across a reboot and resume it (see the module
         docstring); needs ``sequence``, ``retransmit`` and RETURN or SETTLE.
+    start_wait
+        With ``persist``: a leader ready to start a new sequence waits this many ticks
+        first, so that a sequence under way, resumed by its anchor as soon as it knows N
+        again, reaches it before it starts one of its own (a leader elected in a new epoch
+        may be a module that rebooted before it performed the first step). A circuit and a
+        tick suffices on a loop with a delivery deadline (``docs/findings.md``, *Faults*).
     hop_limit
         Hop counts saturate here (a module's counter is finite). Every rule compares a hop
         count with N or the table's width, both below the default ``modules + 2``, so
@@ -246,6 +252,7 @@ class Recovery(Automaton[RecoveryState]):
         check_size: bool = False,
         hold: bool = False,
         persist: bool = False,
+        start_wait: int = 0,
         hop_limit: int | None = None,
     ) -> None:
         self.plans: dict[Side, Plan] = (
@@ -271,6 +278,9 @@ class Recovery(Automaton[RecoveryState]):
         self.advance, self.period, self.settle = advance, period, settle
         self.sequence, self.retransmit, self.announce = sequence, retransmit, announce
         self.check_size, self.hold, self.persist = check_size, hold, persist
+        if start_wait < 0 or (start_wait and not persist):
+            raise AutomatonError(f"start_wait {start_wait} needs persist and must be >= 0")
+        self.start_wait = start_wait
         if persist and (advance is Advance.TIMER or not sequence or retransmit is None):
             raise AutomatonError(
                 "persist resumes a sequence by sending its current step again: it needs "
@@ -335,9 +345,9 @@ class Recovery(Automaton[RecoveryState]):
     def _update(self, state: RecoveryState, event: Update) -> Outcomes[RecoveryState]:
         if event.layer == "election":
             leader = event.value is Status.LEADER
+            if self.persist:  # mid-sequence the anchor drives, whoever is elected
+                return stay(state._replace(leader=leader))
             if state.leader and not leader and state.step >= 0:
-                if self.persist:  # suspended: the next leader of this sequence resumes it
-                    return stay(self._suspend(state._replace(leader=False)))
                 return stay(self._reset(state._replace(leader=False)))  # leadership withdrawn
             return stay(state._replace(leader=leader))
         if event.layer == "ringsize":
@@ -369,7 +379,11 @@ class Recovery(Automaton[RecoveryState]):
         return self._step_message(state._replace(held=None), state.held)
 
     def _may_act(self, state: RecoveryState) -> bool:
-        """Whether a step message can be acted on now (else ``hold`` keeps it)."""
+        """Whether a step message can be acted on now (else ``hold`` keeps it). With kept
+        progress a sequence under way goes on, asked or not: a module rebooted as it ended
+        may wake on a loop that already stands, and the loop's end must still go round."""
+        if self.persist and state.step >= 0:
+            return state.size >= 2  # but not before the module knows N again
         return not (self.hold and not state.requested)
 
     @staticmethod
@@ -378,10 +392,18 @@ class Recovery(Automaton[RecoveryState]):
         progress; a leader resumes it (`Recovery.resumes`)."""
         return state._replace(wait=-1, retry=-1, awaiting=False)
 
+    def drives(self, state: RecoveryState) -> bool:
+        """Whether this module drives the sequence: the leader; with ``persist``, once a
+        sequence is under way, its anchor (row 0), whoever a later epoch elects."""
+        if self.persist and state.step >= 0:
+            return state.hop == 0
+        return state.leader
+
     def resumes(self, state: RecoveryState) -> bool:
-        """``persist``: a leader with every input, on a sequence under way that it anchors
-        (row 0), with nothing of its own in flight: it sends its current message again."""
-        inputs = state.leader and state.size >= 2 and state.requested
+        """``persist``: the anchor of a sequence under way (row 0), knowing N, with nothing
+        of its own in flight: it sends its current message again (asked to recover or not:
+        see `Recovery._may_act`)."""
+        inputs = state.size >= 2
         under_way = state.step >= 0 and state.hop == 0 and not state.ended and not state.failed
         idle = not state.awaiting and state.wait < 0
         return self.persist and inputs and under_way and idle and state.plan_side is not None
@@ -418,12 +440,18 @@ class Recovery(Automaton[RecoveryState]):
     # -- the leader's clock ---------------------------------------------------------------
     def _tick(self, state: RecoveryState) -> Outcomes[RecoveryState]:
         if self.ready(state):
+            if self.start_wait and state.wait != 0:
+                if state.wait < 0:
+                    return stay(state._replace(wait=self.start_wait - 1))
+                return stay(state._replace(wait=state.wait - 1))
             assert state.side is not None
             return self._send_step(state._replace(hop=0, plan_side=state.side), 0)
+        if state.step < 0 and state.wait >= 0:
+            return stay(state._replace(wait=-1))  # no longer ready: the countdown is off
         if self.resumes(state):
             resumed = state._replace(awaiting=True, retry=self._retry_period())
             return stay(resumed, Note("recovery-resumed", state.step), self._resend(state))
-        if not state.leader or state.step < 0 or state.failed:
+        if not self.drives(state) or state.step < 0 or state.failed:
             return stay(state)
         effects: list[Effect] = []
         if state.retry > 0 and state.awaiting and not state.ended:
@@ -472,7 +500,7 @@ class Recovery(Automaton[RecoveryState]):
         if state.failed:
             return stay(state)
         hop = self.own_hop(msg)
-        if state.leader and state.step >= 0:
+        if self.drives(state) and state.step >= 0:
             return self._returned(state, msg, hop)
         if self.check_size and (
             hop >= self.plans[msg.side].modules or (state.size >= 2 and hop >= state.size)
@@ -540,11 +568,11 @@ class Recovery(Automaton[RecoveryState]):
     def _done(self, state: RecoveryState) -> Outcomes[RecoveryState]:
         if not self.announce or state.failed:
             return stay(state)
-        if state.leader and state.terminated:
+        if self.drives(state) and state.terminated:
             if state.ended:
                 return stay(state)
             return stay(state._replace(ended=True, awaiting=False, retry=-1))
-        if self.hold and not state.requested:
+        if not self._may_act(state):
             return stay(state)
         return stay(state._replace(ended=True), Send(Port.BACK, Done()))
 

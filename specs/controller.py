@@ -35,12 +35,15 @@ Properties (`controller_properties`):
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from protocol.checker.properties import Property, always, sometimes, stabilises
 from protocol.config import option
 from protocol.controller import ControllerConfig, Source, program
+from protocol.election import ElectionState, Status
+from protocol.epoch import EpochState
+from protocol.groundtruth import rolling_loops
 from protocol.hormone import HormoneState
 from protocol.modes import Mode, ModesState, Remote
 from protocol.network import Environment, Network
@@ -204,6 +207,44 @@ def _recovered(view: View) -> bool:
     return any(r is not None and r.ended and r.terminations for r in layers(view, RecoveryState))
 
 
+def _leaders_per_epoch(view: View) -> bool:
+    seen: dict[int | None, int] = {}
+    for e, el in zip(layers(view, EpochState), layers(view, ElectionState), strict=True):
+        if el is not None and el.status is Status.LEADER:
+            key = None if e is None else e.epoch
+            seen[key] = seen.get(key, 0) + 1
+    return all(count <= 1 for count in seen.values())
+
+
+def _one_side(view: View) -> bool:
+    sides = {r.plan_side for r in _under_way(view)}
+    return len(sides) <= 1
+
+
+def _under_way(view: View) -> list[RecoveryState]:
+    return [r for r in layers(view, RecoveryState) if r is not None and r.step >= 0 and not r.ended]
+
+
+def _right_size(view: View) -> bool:
+    """Every module with a sequence under way knows the size of the loop it lies on."""
+    sizes: dict[int, int] = {}
+    for loop in rolling_loops(view.topology):
+        sizes.update(dict.fromkeys(loop.modules, len(loop.modules)))
+    return all(
+        r is None or r.step < 0 or r.ended or r.size < 2 or r.size == sizes.get(m)
+        for m, r in enumerate(layers(view, RecoveryState))
+    )
+
+
+def resilience_properties() -> list[Property]:
+    """The fault-tolerant program's safety properties (``check controller --resilient``)."""
+    return [
+        always("never two leaders in one epoch", _leaders_per_epoch),
+        always("never steps from both sides", _one_side),
+        always("no recovery step with a wrong size", _right_size),
+    ]
+
+
 def controller_properties() -> list[Property]:
     """The named properties of the module program (see the module docstring)."""
     return [
@@ -221,6 +262,10 @@ def controller_properties() -> list[Property]:
 
 # -- rolltrack check modes|controller ----------------------------------------------------------
 MAX_BUDGET = 9
+
+FAULTS = ("loss", "dup", "restart", "restart-leader")
+"""What ``check controller --faults`` may inject, one of each: a lost message, a duplicated
+one, a reboot of module 1, a reboot of any module (so of whichever module leads)."""
 """The largest --falls, --tips, --command-budget and --steps."""
 
 
@@ -275,6 +320,11 @@ class ProgramConfig(WorldConfig):
         False, "the loop may fall at any moment (default: only while it rolls)"
     )
     paper: bool = option(False, "the paper's program as written")
+    resilient: bool = option(
+        False, "the fault-tolerant program: membership epochs, progress kept across reboots"
+    )
+    faults: str = option("", f"inject faults, one of each: {', '.join(FAULTS)}", metavar="F,F")
+    flat: bool = option(False, "the ring lies flat at power-up (with --start ring)")
 
 
 def _sides(text: str) -> tuple[Side, ...]:
@@ -311,7 +361,28 @@ def _world(args: WorldConfig) -> World:
             )
     if not 1 <= args.steps <= 9:
         raise SpecError(f"`steps` must be 1..9, got {args.steps}")
-    return World(falls=args.falls, sides=_sides(args.sides), tips=args.tips)
+    world = World(falls=args.falls, sides=_sides(args.sides), tips=args.tips)
+    if isinstance(args, ProgramConfig):
+        world = _faulty(world, args)
+    return world
+
+
+def _faulty(world: World, args: ProgramConfig) -> World:
+    faults = {f.strip() for f in args.faults.split(",") if f.strip()}
+    unknown = faults - set(FAULTS)
+    if unknown:
+        raise SpecError(f"unknown faults {sorted(unknown)} (faults: {', '.join(FAULTS)})")
+    n = args.n
+    victims = tuple(range(n)) if "restart-leader" in faults else (1 % n,)
+    start = Orientation.FALLEN_LEFT if args.start == "ring" and args.flat else world.start
+    return replace(
+        world,
+        start=start,
+        losses=int("loss" in faults),
+        duplicates=int("dup" in faults),
+        reboot=victims if {"restart", "restart-leader"} & faults else (),
+        reboots=1 if {"restart", "restart-leader"} & faults else 0,
+    )
 
 
 def _delay(args: ModelConfig) -> int:
@@ -404,6 +475,10 @@ def _controller_build(args: ProgramConfig) -> Built:
     }
     if args.ids < 1:
         raise SpecError(f"`ids` must be at least 1, got {args.ids}")
+    if args.paper and args.resilient:
+        raise SpecError("`paper` and `resilient` are two programs: give one")
+    if args.resilient:
+        options["epochs"] = True
     config = (
         ControllerConfig.paper(**options)
         if args.paper
@@ -420,10 +495,14 @@ def _controller_build(args: ProgramConfig) -> Built:
         fall_while_rolling=not args.fall_anytime,
     )
     running = [k for k, v in _sources(args.sources).items() if v is Source.PROTOCOL]
+    properties = controller_properties()
+    if args.resilient or args.faults:
+        properties += resilience_properties()
+    kind = "paper" if args.paper else "resilient" if args.resilient else "fixed"
     return Built(
         system,
-        controller_properties(),
-        f"the module program ({'paper' if args.paper else 'fixed'}) on {topology}, D = {delay}"
+        properties,
+        f"the module program ({kind}) on {topology}, D = {delay}"
         + (f", protocols for {', '.join(running)}" if running else ", lower layers as oracles"),
     )
 
