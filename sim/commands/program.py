@@ -82,7 +82,8 @@ def register_program_scenarios(
         FaultsConfig,
         help="a recovery with a fault: a connector breaks, a module restarts, messages are lost",
         description="A recovery with one fault; prints what the program did beside what the "
-        "checker says it does. Exit 1 if they differ.",
+        "checker says it does. Exit 0 if the loop stood and rolled after the fault (break: if "
+        "every module went IDLE as the checker says), else 1.",
     )
     add_fault(faults, FaultsConfig)
     faults.set_defaults(handler=_faults)
@@ -130,7 +131,10 @@ def _faults(args: argparse.Namespace) -> int:
     result = run(config, outputs, gui=args.gui)
     save_run(args, config)
     report(result, args.format, config)
-    if not result.as_claimed:
-        print("rolltrack: the program did not do what the checker says", file=sys.stderr)
+    if not result.passed:
+        if result.fault == "break":
+            print("rolltrack: the program did not do what the checker says", file=sys.stderr)
+        else:
+            print("rolltrack: the loop did not stand and roll after the fault", file=sys.stderr)
         return 1
     return 0

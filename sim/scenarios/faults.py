@@ -13,9 +13,14 @@ says it does (`FaultResult.claim`, from ``rolltrack check recovery --faults ...`
   `protocol.bounds.stabilisation_bound` ticks and every module off a loop is IDLE (the
   controller's *modes match the final topology*); the recovery is abandoned. Measured: the
   seconds from the first break until every module is IDLE, against that bound.
-- ``restart``: the module two hops after the leader reboots (``Start``: its program's state
-  is reset, its host holds its joints) when the leader starts step `RESTART_STEP`. The
-  checker (recovery with a reboot, leader and size given): the leader still terminates, but
+- ``restart``: the module two hops after the leader (or ``victim``) reboots when the leader
+  starts step `RESTART_STEP`, or at the first control step at or after ``at`` seconds (a
+  reboot relative to the leader waits until there is one: an elected leader's note, or the
+  oracle's from power-up; `FaultResult.fired` says when it came). A reboot is a brown-out:
+  the bridge feeds the module ``Start`` (its program's state is reset; messages in flight
+  stay, and an oracle's leader is not told again) and its host forgets gait and ramp and
+  holds the joints where they are until the program drives them again. The checker
+  (recovery with a reboot, leader and size given): the leader still terminates, but
   recovery may end before the rebooted module performed the last step and the steps skew by
   more than one.
 - ``restart-leader``: the leader reboots instead. The checker: the leader may never
@@ -28,11 +33,27 @@ says it does (`FaultResult.claim`, from ``rolltrack check recovery --faults ...`
 - ``loss``: every message of the program is lost with probability ``loss``, the probes of
   loop detection too. Nothing was checked for the whole program on a lossy network; the
   claim set beside it is the recovery layer's.
+
+**Success** (issue 26), what ``rolltrack sim faults`` exits 0 on (`FaultResult.passed`):
+for ``break``, what the checker says (every module IDLE within the bound); for the others,
+that the loop stood after the fault (every module in a moving mode, the axle within 20° of
+horizontal; for a reboot, at a control step after it), rolled a module length from there and
+ends within 45° of upright, within the run. A run lasts ``seconds``, or by default
+`RUN_FACTOR` times the stated bound of the fault-free recovery
+(`sim.scenarios.recover.time_bound`): a reboot may come as late as that bound
+(`reboot_refusal`), and a recovery started over then has a whole bound again; a lossy run
+gets the same allowance for its retransmissions (a choice, not derived: the times to stand
+are reported beside). ``break`` runs the stated bound as before. Beside it the result reports
+the times to stand (from power-up, and from the fault), the messages the program sent until
+the loop stood (each ``Send`` effect through the bridge, by layer), relapses to IDLE, and who
+led before the fault and who leads at the end.
 """
 
 from __future__ import annotations
 
 import json
+import math
+from collections import Counter
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -40,11 +61,12 @@ from protocol.bounds import stabilisation_bound
 from protocol.controller import layer_state
 from protocol.modes import Mode
 from protocol.recovery import StepMsg
-from sim.scenarios.configs import BREAK_FORCE, FAULTS, LOSS, FaultsConfig, Outputs
+from sim.scenarios.config import ScenarioError
+from sim.scenarios.configs import BREAK_FORCE, FAULTS, LOSS, REBOOTS, FaultsConfig, Outputs
 from sim.scenarios.engine import Engine
-from sim.scenarios.hosted import Watch, summary_numbers
-from sim.scenarios.program import program_setup
-from sim.scenarios.recover import RecoverResult
+from sim.scenarios.hosted import STAND_TILT_DEG, Watch, summary_numbers
+from sim.scenarios.program import ProgramSetup, program_setup
+from sim.scenarios.recover import AFTER_ROLLED, RecoverResult, time_bound
 from sim.scenarios.recover import run as recover
 
 __all__ = [
@@ -52,16 +74,23 @@ __all__ = [
     "FAULTS",
     "LOSS",
     "RESTART_STEP",
+    "RUN_FACTOR",
     "FaultResult",
     "FaultsConfig",
     "Outputs",
+    "reboot_refusal",
     "run",
+    "run_seconds",
 ]
 
 RESTART_STEP = 10
 """The leader's step at which the restart comes (the fold-up: the loop half lifted)."""
 AFTER_FAULT = 4.0
 """Seconds a run goes on after a break or a restart that ended the recovery."""
+RUN_FACTOR = 2.0
+"""A fault run (but ``break``) lasts this many stated bounds unless ``seconds`` says."""
+UPRIGHT_END_DEG = 45.0
+"""The loop's axle within this of horizontal at the end: it ends standing (as `recover`)."""
 
 CLAIMS = {
     "break": "the loop opens: every module IDLE within the stabilisation bound; recovery abandoned",
@@ -78,19 +107,29 @@ CLAIMS = {
 class _FaultWatch:
     fault: str
     setup_modules: int
+    at: float | None = None
+    victim: int | None = None
+    oracle: int | None = None
     fired: float | None = None
     target: int | None = None
     all_idle: float | None = None
     engine: Engine | None = None
+    watch: Watch | None = None
     rebooted: list[tuple[float, str, str]] = field(default_factory=list)
+    led_before: int | None = None
+    relapses_before: int = 0
+    stood_after: float | None = None
+    rolled_after: float | None = None
+    _centre: tuple[float, float] | None = None
     _seen: int = 0
 
     def __call__(self, engine: Engine, watch: Watch) -> None:
-        self.engine = engine
-        now, stack = engine.world.time, watch.setup.stack
+        self.engine, self.watch = engine, watch
+        now = engine.world.time
         if self.fault == "break":
             if self.fired is None and engine.breaks:
                 self.fired = engine.breaks[0][0]
+                self.relapses_before = watch.relapses
             idle = all(m is Mode.IDLE for m in watch.modes)
             if self.fired is not None and self.all_idle is None and idle:
                 self.all_idle = now
@@ -103,17 +142,71 @@ class _FaultWatch:
                 if module == self.target and note.kind in ("size", "mode", "size-mismatch"):
                     self.rebooted.append((when, note.kind, str(note.data)))
             self._seen = len(notes)
-        if self.fault in ("restart", "restart-leader") and self.fired is None:
-            leader = watch.leader
+        if self.fault in REBOOTS:
+            if self.fired is None:
+                self._maybe_reboot(engine, watch)
+            elif now > self.fired:
+                self._after(engine, watch)
+
+    def _maybe_reboot(self, engine: Engine, watch: Watch) -> None:
+        now, stack = engine.world.time, watch.setup.stack
+        leader = current_leader(engine, watch, self.oracle)
+        if self.at is not None:
+            if now < self.at - 1e-9:
+                return
+            if self.victim is None and leader is None:
+                return  # relative to the leader: wait for one
+        else:
             if leader is None:
                 return
             recovery = layer_state(stack, engine.bridge.states[leader], "recovery")
-            if getattr(recovery, "step", -1) >= RESTART_STEP:
-                n = self.setup_modules
-                self.target = leader if self.fault == "restart-leader" else (leader + 2) % n
-                self.fired = now
-                self._seen = len(engine.bridge.notes)
-                engine.restart(self.target)
+            if getattr(recovery, "step", -1) < RESTART_STEP:
+                return
+        n = self.setup_modules
+        if self.victim is not None:
+            self.target = self.victim
+        else:
+            assert leader is not None
+            self.target = leader if self.fault == "restart-leader" else (leader + 2) % n
+        self.fired, self.led_before = now, leader
+        self.relapses_before = watch.relapses
+        self._seen = len(engine.bridge.notes)
+        engine.restart(self.target)
+
+    def _after(self, engine: Engine, watch: Watch) -> None:
+        """After the reboot: when the loop stands again, when it has rolled from there."""
+        now = engine.world.time
+        tilt, centre = engine.recorder.tilts[-1], engine.recorder.centres[-1]
+        moving = all(m is not None and m.moving for m in watch.modes)
+        if self.stood_after is None and moving and tilt <= STAND_TILT_DEG:
+            self.stood_after, self._centre = now, (centre[0], centre[1])
+        if self.rolled_after is None and self._centre is not None:
+            moved = math.hypot(centre[0] - self._centre[0], centre[1] - self._centre[1])
+            if moved >= watch.module_length:
+                self.rolled_after = now
+        if self.rolled_after is not None and now >= self.rolled_after + AFTER_ROLLED:
+            engine.stop()
+
+
+def current_leader(engine: Engine, watch: Watch, oracle: int | None = None) -> int | None:
+    """The module that leads now: the last to note ``leader`` (elected), else the oracle's,
+    else the first whose recovery layer says it leads (None: no leader yet)."""
+    if watch.leader is not None:
+        return watch.leader
+    if oracle is not None:
+        return oracle
+    leaders = leaders_now(engine, watch)
+    return leaders[0] if leaders else None
+
+
+def leaders_now(engine: Engine, watch: Watch) -> tuple[int, ...]:
+    """The modules whose recovery layer says they lead."""
+    stack = watch.setup.stack
+    return tuple(
+        i
+        for i, state in enumerate(engine.bridge.states)
+        if getattr(layer_state(stack, state, "recovery"), "leader", False) is True
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -123,9 +216,9 @@ class FaultResult:
     fault: str
     claim: str
     fired: float | None
-    """When the fault came (the first break; the restart), simulated seconds."""
+    """When the fault came (the first break; the reboot), simulated seconds."""
     module: int | None
-    """The module restarted."""
+    """The module rebooted."""
     as_claimed: bool
     """Whether what happened is what the checker says (see `observed`)."""
     observed: str
@@ -137,30 +230,125 @@ class FaultResult:
     """Loss: step messages the leader sent again."""
     rebooted: tuple[tuple[float, str, str], ...]
     """Restart: what the rebooted module noted afterwards (time, ``size``/``mode``, value)."""
+    success: bool
+    """The loop stood after the fault, rolled a module length and ends standing, within the
+    run (module docstring); for a reboot that never came, False."""
+    stood: bool
+    """The loop stood after the fault (a reboot: at a control step after it)."""
+    stood_at: float | None
+    """When it stood (after the fault), simulated seconds from power-up."""
+    stand_after_fault: float | None
+    """Seconds from the fault to that stand (a lossy fault lasts from power-up: `stood_at`)."""
+    rolled_at: float | None
+    """When it had rolled a module length from where it stood after the fault."""
+    run_seconds: float
+    """The run's bound and length, simulated seconds."""
+    messages_sent: int
+    """The program's ``Send`` effects from power-up until the loop stood after the fault
+    (until the end of the run if it never did)."""
+    messages_by_layer: dict[str, int]
+    """`messages_sent` by the layer of the program that sent them."""
+    messages_total: int
+    """Every ``Send`` of the run."""
+    relapses: int
+    """Times a module fell back to IDLE from another mode, in the whole run."""
+    relapses_after: int
+    """Of those, after the fault (a reboot's own fall to IDLE counts, if its module was in
+    another mode)."""
+    led_before: int | None
+    """The leader when the fault came (a lossy fault: the first leader)."""
+    leaders_after: tuple[int, ...]
+    """The modules whose recovery layer says they lead at the end."""
     recover: RecoverResult
+
+    @property
+    def passed(self) -> bool:
+        """What ``rolltrack sim faults`` exits 0 on: ``break`` as the checker says, every
+        other fault a loop that stood and rolled."""
+        return self.as_claimed if self.fault == "break" else self.success
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict."""
         data = summary_numbers({k: v for k, v in asdict(self).items() if k != "recover"})
+        data["passed"] = self.passed
         data["recover"] = self.recover.to_json()
         return data
 
     def render(self) -> str:
         """For people: the fault, the claim, what happened, then the recovery's table."""
+
+        def at(t: float | None) -> str:
+            return "never" if t is None else f"{t:.2f} s"
+
+        layers = ", ".join(f"{k} {v}" for k, v in sorted(self.messages_by_layer.items()))
+        after = "" if self.stand_after_fault is None else f", {self.stand_after_fault:.2f} s after"
+        led = "none" if self.led_before is None else f"module {self.led_before}"
+        now = ", ".join(map(str, self.leaders_after)) or "none"
         head = [
             f"fault      {self.fault}" + ("" if self.fired is None else f" at {self.fired:.2f} s"),
             f"checker    {self.claim}",
             f"observed   {self.observed}",
             f"verdict    {'as the checker says' if self.as_claimed else 'NOT as claimed'}",
+            f"stood      {at(self.stood_at)}{after}; rolled {at(self.rolled_at)}; run "
+            f"{self.run_seconds:.1f} s: {'stood and rolled' if self.success else 'FAILED'}",
+            f"messages   {self.messages_sent} sent until it stood ({layers}); "
+            f"{self.messages_total} in the run",
+            f"relapses   {self.relapses} to IDLE, {self.relapses_after} after the fault",
+            f"leaders    before the fault {led}; at the end {now}",
         ]
         return "\n".join(head) + "\n\n" + self.recover.render()
 
 
+def run_seconds(config: FaultsConfig, setup: ProgramSetup) -> float:
+    """The run's length: ``seconds``, else `RUN_FACTOR` stated bounds (``break``: one)."""
+    if config.seconds is not None:
+        return config.seconds
+    stated = time_bound(setup)
+    return stated if config.fault == "break" else RUN_FACTOR * stated
+
+
+def reboot_refusal(config: FaultsConfig, setup: ProgramSetup | None = None) -> str | None:
+    """Why ``config``'s ``at`` lies outside what a run can test, or None: without
+    ``seconds``, a reboot must come within the stated bound of the fault-free run (so that a
+    recovery started over has a whole bound); with it, before its end (`FaultsConfig`)."""
+    if config.at is None or config.seconds is not None:
+        return None
+    setup = setup or _setup(config)
+    stated = time_bound(setup)
+    if config.at < stated:
+        return None
+    return (
+        f"`at` {config.at:g} s is outside the run: a reboot comes within the stated bound of "
+        f"the recovery, {stated:.1f} s for {config.modules} modules (give `seconds` for a "
+        "longer run)"
+    )
+
+
+def _setup(config: FaultsConfig) -> ProgramSetup:
+    return program_setup(
+        config.modules,
+        config.table,
+        params=config.params,
+        leader=config.leader,
+        torque=config.torque,
+        share=config.share,
+        one_table=config.one_table,
+        **config.changes,
+    )
+
+
 def run(config: FaultsConfig, outputs: Outputs | None = None, *, gui: bool = False) -> FaultResult:
-    """The recovery of ``config`` with its fault (module docstring), writing ``outputs``."""
+    """The recovery of ``config`` with its fault (module docstring), writing ``outputs``.
+    A reboot moment outside the run raises `ScenarioError` before the physics starts."""
     fault = config.fault
     assert fault is not None  # a FaultsConfig names its fault
-    spy = _FaultWatch(fault, config.modules)
+    setup = _setup(config)
+    refused = reboot_refusal(config, setup)
+    if refused is not None:
+        raise ScenarioError(refused)
+    spy = _FaultWatch(
+        fault, config.modules, at=config.at, victim=config.victim, oracle=config.leader
+    )
     result = recover(
         config,
         outputs,
@@ -169,6 +357,8 @@ def run(config: FaultsConfig, outputs: Outputs | None = None, *, gui: bool = Fal
         loss_layers=("recovery",) if fault == "loss-recovery" else (),
         break_force=config.break_force if fault == "break" else None,
         watchers=[spy],
+        bound=run_seconds(config, setup),
+        stop_when_rolled=fault not in REBOOTS,
     )
     resent = 0
     if spy.engine is not None and result.leader is not None:
@@ -209,13 +399,13 @@ def _judge(
             + ("" if result.time_to_stand is None else f", stood at {result.time_to_stand:.1f} s")
         )
     else:
-        stood = "stood and rolled" if result.success else "did not stand"
-        when = "" if spy.fired is None else f" at {spy.fired:.2f} s"
+        stood = "stood and rolled" if spy.rolled_after is not None else "did not stand and roll"
+        when = "never" if spy.fired is None else f"at {spy.fired:.2f} s"
         terminated = "terminated" if result.terminated is not None else "never terminated"
         learnt = "; ".join(f"{kind} {value}" for _, kind, value in spy.rebooted) or "nothing"
         observed = (
-            f"module {spy.target} rebooted{when}, then noted: {learnt}; the leader "
-            f"{terminated}; the loop {stood}"
+            f"module {spy.target} rebooted {when}, then noted: {learnt}; the leader "
+            f"{terminated}; the loop {stood} after it"
         )
         if fault == "restart":
             ok = result.terminated is not None
@@ -233,7 +423,52 @@ def _judge(
         retransmissions=resent,
         rebooted=tuple(spy.rebooted),
         recover=result,
+        **_outcome(spy, result),
     )
+
+
+def _outcome(spy: _FaultWatch, result: RecoverResult) -> dict[str, Any]:
+    """Success, the times to stand, messages, relapses and leaders (`FaultResult`)."""
+    if spy.fault in REBOOTS:
+        stood_at, rolled_at = spy.stood_after, spy.rolled_after
+        after = None if stood_at is None or spy.fired is None else stood_at - spy.fired
+        led_before = spy.led_before
+    else:  # a lossy fault lasts from power-up; a break: the recovery's own figures
+        stood_at, rolled_at = result.time_to_stand, result.time_to_roll
+        after = stood_at if spy.fault.startswith("loss") else None
+        led_before = result.leader
+    if spy.fired is not None:
+        relapses_after = result.idle_relapses - spy.relapses_before
+    else:
+        relapses_after = result.idle_relapses if spy.fault.startswith("loss") else 0
+    ends_up = result.final_tilt <= UPRIGHT_END_DEG
+    success = stood_at is not None and rolled_at is not None and ends_up
+    sent: Counter[str] = Counter()
+    total = 0
+    leaders: tuple[int, ...] = ()
+    if spy.engine is not None and spy.watch is not None:
+        until = math.inf if stood_at is None else stood_at + 1e-9
+        for event in spy.engine.bridge.messages:
+            if event.fate == "sent":
+                total += 1
+                if event.time <= until:
+                    sent[str(getattr(event.msg, "layer", "?"))] += 1
+        leaders = leaders_now(spy.engine, spy.watch)
+    return {
+        "success": success,
+        "stood": stood_at is not None,
+        "stood_at": stood_at,
+        "stand_after_fault": after,
+        "rolled_at": rolled_at,
+        "run_seconds": result.bound,
+        "messages_sent": sum(sent.values()),
+        "messages_by_layer": dict(sorted(sent.items())),
+        "messages_total": total,
+        "relapses": result.idle_relapses,
+        "relapses_after": relapses_after,
+        "led_before": led_before,
+        "leaders_after": leaders,
+    }
 
 
 def count_leader_resends(engine: Engine, leader: int) -> int:

@@ -30,6 +30,7 @@ from sim.scenarios.sim_config import (
     MAX_GAMMA,
     MAX_PLANNED,
     MAX_TURN_SECONDS,
+    REBOOTS,
     SIDES,
     TABLES,
     SimConfig,
@@ -185,11 +186,38 @@ class FaultsConfig(RecoverConfig):
         says="break_force must be positive and finite, got {value}",
         metavar="N",
     )
+    at: float | None = setting(
+        None,
+        "restart, restart-leader: the reboot comes at this simulated time, s, within the "
+        "run (default: when the leader starts step 10)",
+        low=0,
+        says="at must be a simulated time of at least 0 s, got {value}",
+        metavar="S",
+    )
+    victim: int | None = setting(
+        None,
+        "restart: module I reboots (default: the module two hops after the leader)",
+        flag="--victim",
+        short="--module",
+        metavar="I",
+    )
 
     def validate(self) -> None:
         super().validate()
         if self.fault is None:
             raise ScenarioError(f"fault needs a value: one of {', '.join(FAULTS)}")
+        if self.at is not None and self.fault not in REBOOTS:
+            raise ScenarioError(f"at is for {' and '.join(REBOOTS)}, not the fault {self.fault}")
+        if self.at is not None and self.seconds is not None and self.at >= self.seconds:
+            raise ScenarioError(
+                f"at {self.at:g} s is outside the run, which ends at {self.seconds:g} s (`seconds`)"
+            )
+        if self.victim is not None and self.fault != "restart":
+            raise ScenarioError(
+                f"victim is for restart (restart-leader reboots the leader), not {self.fault}"
+            )
+        if self.victim is not None and not 0 <= self.victim < self.modules:
+            raise ScenarioError(f"victim must be a module 0..{self.modules - 1}, got {self.victim}")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -164,6 +164,8 @@ def run(
     loss_layers: tuple[str, ...] = (),
     break_force: float | None = None,
     watchers: Sequence[Callable[[Engine, Watch], None]] = (),
+    bound: float | None = None,
+    stop_when_rolled: bool = True,
 ) -> RecoverResult:
     """Lay the loop of ``config`` flat on its side and let the module program stand it up,
     writing ``outputs``; ``gui`` opens pybullet's window.
@@ -173,7 +175,10 @@ def run(
     of `sim.scenarios.faults` come in by the keywords: ``loss``, the probability that a message
     (of ``loss_layers`` only, if given) is lost; ``break_force``, the load (N) above which a
     connector breaks; ``watchers``, each called after every control step with the engine and
-    the `Watch` (a restart, say). The summary records ``config`` (a `FaultsConfig`, then).
+    the `Watch` (a restart, say); ``bound``, the time bound and run length instead of
+    ``config.seconds`` or the stated one; ``stop_when_rolled`` false leaves stopping after the
+    roll to a watcher (a fault still to come). The summary records ``config`` (a
+    `FaultsConfig`, then).
     """
     outputs = outputs or Outputs()
     setup = program_setup(
@@ -186,7 +191,8 @@ def run(
         one_table=config.one_table,
         **config.changes,
     )
-    bound = config.seconds if config.seconds is not None else time_bound(setup)
+    if bound is None:
+        bound = config.seconds if config.seconds is not None else time_bound(setup)
     scenario = ScenarioConfig(
         modules=config.modules,
         seconds=bound,
@@ -206,7 +212,8 @@ def run(
         engine.watch(watch)
         for extra in watchers:
             engine.watch(_bound(extra, watch))
-        engine.watch(lambda e: _stop_after_rolling(e, watch))
+        if stop_when_rolled:
+            engine.watch(lambda e: _stop_after_rolling(e, watch))
         stats = engine.run(write=False)
         overlaps = host.overlaps
         result = _result(

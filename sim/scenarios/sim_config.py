@@ -33,6 +33,7 @@ __all__ = [
     "MAX_GAMMA",
     "MAX_PLANNED",
     "MAX_TURN_SECONDS",
+    "REBOOTS",
     "SIDES",
     "TABLES",
     "Lying",
@@ -58,6 +59,8 @@ pushes measured, ``docs/findings.md``); the program's leader picks its table fro
 FALLEN reading it hears, so without the hold it can run the other side's table."""
 FAULTS = ("break", "restart", "restart-leader", "loss-recovery", "loss")
 """The faults of `sim.scenarios.faults`."""
+REBOOTS = ("restart", "restart-leader")
+"""The faults that reboot a module."""
 BREAK_FORCE = 600.0
 """N: above the 402 N of rolling, below the 824 N of the fold-up (measured)."""
 LOSS = 0.05
