@@ -1,7 +1,8 @@
 """The configuration fields of a study: their type, range and the words a sweep file may use.
 
 A grid entry is a value or a list of values. Integer fields also take ``"A..B"`` (every integer
-from A to B), choice fields ``"all"`` (every choice), and index fields (`Field.count`: the
+from A to B), choice fields ``"all"`` (every choice), text fields any short string (taken as
+it is: the study reads it), and index fields (`Field.count`: the
 configurations of an enumeration) ``"all"``, resolved per cell once the other fields are known.
 A field may name special words (``"smallest"``, ``"default"``, ``"elected"``) that stand for a
 value of the study's own (None). Every refusal is one line that names the field.
@@ -29,10 +30,13 @@ from sweep.errors import SweepError
 
 __all__ = ["ALL", "MAX_VALUES", "REQUIRED", "Field", "Kind"]
 
-Kind = Literal["int", "float", "bool", "choice", "index"]
+Kind = Literal["int", "float", "bool", "choice", "index", "text"]
 
 MAX_VALUES = 100_000
 """The most values one grid entry expands to (a range ``"0..99999"``)."""
+
+MAX_TEXT = 200
+"""The longest text value of a ``text`` field (it is part of every cell's key)."""
 
 _RANGE = re.compile(r"^\s*(-?\d+)\s*\.\.\s*(-?\d+)\s*$")
 
@@ -105,6 +109,12 @@ class Field:
                 return [item]
             raise SweepError(
                 f"{self.name} must be one of {', '.join(self.choices)} (or all), got {_show(item)}"
+            )
+        if self.kind == "text":
+            if isinstance(item, str) and len(item) <= MAX_TEXT:
+                return [item]
+            raise SweepError(
+                f"{self.name} must be text of at most {MAX_TEXT} characters, got {_show(item)}"
             )
         if self.kind == "bool":
             if isinstance(item, bool):

@@ -9,6 +9,10 @@
 - ``ac-pass``: per (n, P, D, W, oriented), configurations settled and the worst settling time;
 - ``ringsize-sampling`` and ``recover``: rates pooled over seeds with Wilson 95% intervals,
   plotted as points with their intervals;
+- ``faults``: per group of cells (every field that varies but the seed and the side), the
+  stand rate pooled over seeds and sides with its Wilson 95% interval, the times to stand
+  (from power-up, and from the fault), the messages sent until the loop stood, relapses and
+  wall seconds a run; plotted as the rate against the loss or the reboot moment;
 - ``calibrate``: cells, seconds per cell and cells per worker.
 
 Cells stopped by a limit or failed are counted under the table, with the first reason.
@@ -24,7 +28,7 @@ from typing import Any
 
 from sweep.studies import READING_NAMES, Study
 
-__all__ = ["plot", "render", "verdict_costs", "verdict_summary", "wilson"]
+__all__ = ["fault_groups", "plot", "render", "verdict_costs", "verdict_summary", "wilson"]
 
 Row = dict[str, Any]
 Z95 = 1.959963984540054
@@ -237,6 +241,54 @@ def _recover_groups(rows: Sequence[Row]) -> dict[tuple[Any, ...], list[Row]]:
     return _by(marked, "modules", "table", "side", "leader_kind", "torque")
 
 
+_POOLED = ("seed", "side")
+"""What the faults table pools over: the replicates of a cell group."""
+
+
+def fault_groups(study: Study, rows: Sequence[Row]) -> tuple[list[str], dict[Any, list[Row]]]:
+    """The faults study's cell groups: by ``modules`` and every other field (but the seed
+    and the side) that takes more than one value in ``rows``."""
+    keys = [
+        f.name
+        for f in study.fields
+        if f.name not in _POOLED
+        and (f.name == "modules" or len({_sortable(r.get(f.name)) for r in rows}) > 1)
+    ]
+    return keys, _by(rows, *keys)
+
+
+def _spread(values: Sequence[float]) -> str:
+    if not values:
+        return "--"
+    return f"{statistics.median(values):.1f} s ({min(values):.1f}-{max(values):.1f})"
+
+
+def _faults_table(study: Study, rows: Sequence[Row]) -> str:
+    keys, groups = fault_groups(study, rows)
+    head = " | ".join(keys)
+    lines = [
+        f"| {head} | runs | stood and rolled | rate | 95% interval | stood at (median, range) "
+        "| after the fault | messages until it stood (median) | relapses (mean) | wall s a run |",
+        "|---" * (len(keys) + 9) + "|",
+    ]
+    for key, group in groups.items():
+        runs, ok = len(group), sum(bool(r["success"]) for r in group)
+        lo, hi = wilson(ok, runs)
+        won = [r for r in group if r["success"]]
+        stood = [float(r["stood_at"]) for r in won if r["stood_at"] is not None]
+        after = [float(r["stand_after_fault"]) for r in won if r["stand_after_fault"] is not None]
+        sent = [int(r["messages_sent"]) for r in won if r["messages_sent"] is not None]
+        relapses = [int(r["relapses"] or 0) for r in group]
+        values = " | ".join("default" if v is None else str(v) for v in key)
+        lines.append(
+            f"| {values} | {runs} | {ok} | {ok / runs:.2f} | [{lo:.2f}, {hi:.2f}] | "
+            f"{_spread(stood)} | {_spread(after)} | "
+            f"{f'{statistics.median(sent):,.0f}' if sent else '--'} | "
+            f"{sum(relapses) / runs:.1f} | {_seconds(group) / runs:.1f} |"
+        )
+    return "\n".join(lines)
+
+
 def _calibrate(study: Study, rows: Sequence[Row]) -> str:
     workers = Counter(str(r["worker"]) for r in rows)
     mean = _seconds(rows) / len(rows) if rows else 0.0
@@ -249,6 +301,7 @@ _TABLES: dict[str, Callable[[Study, Sequence[Row]], str]] = {
     "verdicts": _verdicts,
     "ac": _ac,
     "rates": _rates,
+    "faults": _faults_table,
     "calibrate": _calibrate,
     "none": _calibrate,
 }
@@ -386,9 +439,37 @@ def _rate_plot(plt: Any, study: Study, rows: Sequence[Row]) -> Any:
     return fig
 
 
+def _fault_plot(plt: Any, study: Study, rows: Sequence[Row]) -> Any:
+    keys, _ = fault_groups(study, rows)
+    x = next((k for k in ("loss", "at") if k in keys), None)
+    series = [k for k in keys if k != x]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for label, group in _by(rows, *series).items():
+        points = _by(group, x) if x is not None else {(0,): group}
+        xs, ps, los, his = [], [], [], []
+        for (value,), mine in points.items():
+            ok = sum(bool(r["success"]) for r in mine)
+            lo, hi = wilson(ok, len(mine))
+            p = ok / len(mine)
+            xs.append(0.0 if value is None else float(value))
+            ps.append(p)
+            los.append(p - lo)
+            his.append(hi - p)
+        pairs = zip(series, label, strict=True)
+        name = ", ".join(f"{k} {'default' if v is None else v}" for k, v in pairs)
+        ax.errorbar(xs, ps, yerr=[los, his], marker="o", capsize=3, label=name)
+    ax.set_xlabel({"loss": "loss probability", "at": "reboot at, s"}.get(x or "", ""))
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_ylabel("stood and rolled, 95% interval")
+    ax.legend(fontsize=7)
+    ax.set_title(study.summary, fontsize=9)
+    return fig
+
+
 _PLOTS: dict[str, Callable[[Any, Study, Sequence[Row]], Any]] = {
     "heatmap": _heatmap,
     "verdicts": _verdict_grid,
     "ac": _ac_plot,
     "rates": _rate_plot,
+    "faults": _fault_plot,
 }

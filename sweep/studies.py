@@ -19,6 +19,12 @@ their fields are those functions' parameters, with the CLI's ranges:
 - ``recover`` (a sim scenario): `sim.scenarios.recover.run` of a
   `sim.scenarios.configs.RecoverConfig` (the long tests of `tests/sim/test_recover_sweep.py`
   run their grids through it too);
+- ``faults`` (a sim scenario): `sim.scenarios.faults.run` of a
+  `sim.scenarios.configs.FaultsConfig` (issue 26: loss rates, reboot moments and modules);
+  its ``program`` is text, ``"FIELD=VALUE,..."`` (`program_fields`), the fields of the
+  module program's ``ControllerConfig`` that ``sim faults --program`` sets, so one sweep
+  file reruns on another program; a reboot moment outside the run is refused with the rest
+  (`sim.scenarios.faults.reboot_refusal`; that check loads pybullet, once);
 - ``calibrate``: spins a core for ``busy`` seconds (the scheduler's overhead; failure injection).
 
 Heavy modules are imported inside the runs, on the worker (the configurations load without
@@ -29,23 +35,25 @@ from __future__ import annotations
 
 import functools
 import os
+import re
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
-from sim.scenarios.configs import RecoverConfig
+from protocol.config import ConfigError
+from sim.scenarios.configs import FaultsConfig, RecoverConfig
 from specs.analysis_config import RingSizeAnalysisConfig
 from sweep.configured import Configured
 from sweep.errors import SweepError
 from sweep.fields import Field
 
-__all__ = ["READING_NAMES", "STUDIES", "Figures", "Study", "bits", "get"]
+__all__ = ["READING_NAMES", "STUDIES", "Figures", "Study", "bits", "get", "program_fields"]
 
 Figures = tuple[dict[str, Any], int | None]
 """What a cell's run returns: its figures by column, and the states it explored (or None)."""
 
-Plot = Literal["heatmap", "verdicts", "rates", "ac", "none"]
+Plot = Literal["heatmap", "verdicts", "rates", "ac", "faults", "none"]
 
 
 @dataclass(frozen=True)
@@ -228,6 +236,106 @@ the end, when it toppled, the worst joint lag, ramps overtaken, relapses to IDLE
 real-time factor)."""
 
 
+_FAULTS = Configured(FaultsConfig)
+
+
+def program_fields(text: object) -> dict[str, int | bool] | None:
+    """The ``program`` text of a ``faults`` cell as `ControllerConfig` fields (None: none).
+
+    >>> program_fields("epochs=true, probe_window=9")
+    {'epochs': True, 'probe_window': 9}
+    >>> program_fields(None) is None and program_fields("") is None
+    True
+    >>> program_fields("window")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    protocol.config.ConfigError: program takes FIELD=VALUE,... (...), got 'window'
+    """
+    if text is None or (isinstance(text, str) and not text.strip()):
+        return None
+    if not isinstance(text, str):
+        raise ConfigError(f"program takes FIELD=VALUE,... as text, got {text!r}")
+    fields: dict[str, int | bool] = {}
+    for item in text.split(","):
+        name, sep, raw = (part.strip() for part in item.partition("="))
+        value: int | bool | None = None
+        if raw.lower() in ("true", "false"):
+            value = raw.lower() == "true"
+        elif re.fullmatch(r"[+-]?\d+", raw):
+            value = int(raw)
+        if not sep or not name.isidentifier() or value is None or name in fields:
+            raise ConfigError(
+                f"program takes FIELD=VALUE,... (an integer or true/false), got {item.strip()!r}"
+            )
+        fields[name] = value
+    return fields
+
+
+def _faults_config(c: Mapping[str, Any]) -> FaultsConfig:
+    return _FAULTS.build({**c, "program": program_fields(c.get("program"))})
+
+
+def _faults_refusal(c: Mapping[str, Any]) -> str | None:
+    try:
+        config = _faults_config(c)
+    except ConfigError as err:
+        return str(err)
+    from sim.scenarios.faults import reboot_refusal
+
+    refused = reboot_refusal(config)
+    return None if refused is None else refused.replace("`", "")
+
+
+def _faults(c: Mapping[str, Any]) -> Figures:
+    from sim.scenarios.faults import run
+
+    result = run(_faults_config(c))
+    data = result.to_json()
+    data["recover"] = result.recover.to_json()
+    figures = {name: data.get(source) for name, source in _FAULTS_FIGURES.items()}
+    for name, source in _FAULTS_RECOVER.items():
+        figures[name] = data["recover"].get(source)
+    figures["leaders_after"] = "|".join(map(str, result.leaders_after)) or None
+    figures["messages_by_layer"] = (
+        ";".join(f"{k}:{v}" for k, v in result.messages_by_layer.items()) or None
+    )
+    return figures, None
+
+
+_FAULTS_FIGURES = {
+    "success": "success",
+    "stood": "stood",
+    "fired": "fired",
+    "rebooted": "module",
+    "led_before": "led_before",
+    "leaders_after": "leaders_after",
+    "stood_at": "stood_at",
+    "stand_after_fault": "stand_after_fault",
+    "rolled_at": "rolled_at",
+    "run_seconds": "run_seconds",
+    "messages_sent": "messages_sent",
+    "messages_by_layer": "messages_by_layer",
+    "messages_total": "messages_total",
+    "relapses": "relapses",
+    "relapses_after": "relapses_after",
+    "retransmissions": "retransmissions",
+    "as_claimed": "as_claimed",
+}
+"""The faults study's figures from the `sim.scenarios.faults.FaultResult` field each is (the
+module rebooted, the leader before the fault and the modules leading at the end as ``1|3``,
+the times from power-up, ``stand_after_fault`` from the fault, the messages sent until the
+loop stood after it and by layer as ``ac:8682;recovery:63``, whether the checker's claim held)."""
+_FAULTS_RECOVER = {
+    "terminated": "terminated",
+    "final_tilt": "final_tilt",
+    "toppled": "toppled",
+    "messages_lost": "messages_lost",
+    "used_torque": "torque",
+    "real_time_factor": "real_time_factor",
+}
+"""Figures from the run's `sim.scenarios.recover.RecoverResult`."""
+
+
 def _calibrate(c: Mapping[str, Any]) -> Figures:
     from protocol.guard import checkpoint
 
@@ -393,6 +501,41 @@ STUDIES: dict[str, Study] = {
             seeded=True,
             validate=_RECOVER.refusal,
             imports=("sim.scenarios.recover",),
+        ),
+        Study(
+            "faults",
+            "sim scenario",
+            "a recovery with one fault (loss, a reboot at a moment) in pybullet: stood and rolled?",
+            (
+                _FAULTS.field("modules"),
+                _FAULTS.field("table", words={"default": None}),
+                _FAULTS.field("side"),
+                _FAULTS.field("fault", required=True),
+                _FAULTS.field("loss"),
+                _FAULTS.field("at", words={"default": None}),
+                _FAULTS.field("victim", words={"default": None}),
+                _FAULTS.field(
+                    "leader",
+                    help="the oracle's leader, or elected",
+                    words={"elected": None},
+                    count=lambda c: int(c["modules"]),
+                ),
+                _FAULTS.field("torque", words={"default": None}),
+                _FAULTS.field("seconds", words={"default": None}),
+                Field(
+                    "program",
+                    "text",
+                    "fields of the module program's ControllerConfig, FIELD=VALUE,... "
+                    '(e.g. "probe_window=9"; default: none)',
+                    default=None,
+                ),
+            ),
+            (*_FAULTS_FIGURES, *_FAULTS_RECOVER),
+            _faults,
+            "faults",
+            seeded=True,
+            validate=_faults_refusal,
+            imports=("sim.scenarios.faults",),
         ),
         Study(
             "calibrate",

@@ -194,6 +194,14 @@ class FaultsConfig(RecoverConfig):
         says="at must be a simulated time of at least 0 s, got {value}",
         metavar="S",
     )
+    seconds: float | None = setting(
+        None,
+        "time bound, s, and the run's length (default: twice the stated bound of the "
+        "recovery; break: the stated bound)",
+        above=0,
+        says="seconds must be positive, got {value}",
+        metavar="S",
+    )
     victim: int | None = setting(
         None,
         "restart: module I reboots (default: the module two hops after the leader)",
