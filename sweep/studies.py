@@ -236,7 +236,9 @@ the end, when it toppled, the worst joint lag, ramps overtaken, relapses to IDLE
 real-time factor)."""
 
 
-_FAULTS = Configured(FaultsConfig)
+_FAULTS = Configured(FaultsConfig, renamed={"bound": "seconds"})
+"""``bound`` is the configuration's ``seconds``: a results file's ``seconds`` is a cell's
+wall time (`sweep.store.TAIL`)."""
 
 
 def program_fields(text: object) -> dict[str, int | bool] | None:
@@ -276,14 +278,14 @@ def _faults_config(c: Mapping[str, Any]) -> FaultsConfig:
 
 
 def _faults_refusal(c: Mapping[str, Any]) -> str | None:
+    from sim.scenarios.faults import fault_setup, reboot_refusal
+
     try:
         config = _faults_config(c)
+        refused = reboot_refusal(config, fault_setup(config))  # the program's fields, too
     except ConfigError as err:
-        return str(err)
-    from sim.scenarios.faults import reboot_refusal
-
-    refused = reboot_refusal(config)
-    return None if refused is None else refused.replace("`", "")
+        refused = str(err)
+    return None if refused is None else refused.replace("`seconds`", "bound").replace("`", "")
 
 
 def _faults(c: Mapping[str, Any]) -> Figures:
@@ -521,7 +523,7 @@ STUDIES: dict[str, Study] = {
                     count=lambda c: int(c["modules"]),
                 ),
                 _FAULTS.field("torque", words={"default": None}),
-                _FAULTS.field("seconds", words={"default": None}),
+                _FAULTS.field("bound", words={"default": None}),
                 Field(
                     "program",
                     "text",

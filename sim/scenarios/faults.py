@@ -78,6 +78,7 @@ __all__ = [
     "FaultResult",
     "FaultsConfig",
     "Outputs",
+    "fault_setup",
     "reboot_refusal",
     "run",
     "run_seconds",
@@ -313,7 +314,7 @@ def reboot_refusal(config: FaultsConfig, setup: ProgramSetup | None = None) -> s
     recovery started over has a whole bound); with it, before its end (`FaultsConfig`)."""
     if config.at is None or config.seconds is not None:
         return None
-    setup = setup or _setup(config)
+    setup = setup or fault_setup(config)
     stated = time_bound(setup)
     if config.at < stated:
         return None
@@ -324,7 +325,9 @@ def reboot_refusal(config: FaultsConfig, setup: ProgramSetup | None = None) -> s
     )
 
 
-def _setup(config: FaultsConfig) -> ProgramSetup:
+def fault_setup(config: FaultsConfig) -> ProgramSetup:
+    """The program, plans and timing of ``config`` (`sim.scenarios.program.program_setup`);
+    `ScenarioError` for a program field the program refuses."""
     return program_setup(
         config.modules,
         config.table,
@@ -342,7 +345,7 @@ def run(config: FaultsConfig, outputs: Outputs | None = None, *, gui: bool = Fal
     A reboot moment outside the run raises `ScenarioError` before the physics starts."""
     fault = config.fault
     assert fault is not None  # a FaultsConfig names its fault
-    setup = _setup(config)
+    setup = fault_setup(config)
     refused = reboot_refusal(config, setup)
     if refused is not None:
         raise ScenarioError(refused)
