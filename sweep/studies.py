@@ -48,7 +48,16 @@ from sweep.configured import Configured
 from sweep.errors import SweepError
 from sweep.fields import Field
 
-__all__ = ["READING_NAMES", "STUDIES", "Figures", "Study", "bits", "get", "program_fields"]
+__all__ = [
+    "READING_NAMES",
+    "STUDIES",
+    "Figures",
+    "Study",
+    "bits",
+    "faults_config",
+    "get",
+    "program_fields",
+]
 
 Figures = tuple[dict[str, Any], int | None]
 """What a cell's run returns: its figures by column, and the states it explored (or None)."""
@@ -273,7 +282,9 @@ def program_fields(text: object) -> dict[str, int | bool] | None:
     return fields
 
 
-def _faults_config(c: Mapping[str, Any]) -> FaultsConfig:
+def faults_config(c: Mapping[str, Any]) -> FaultsConfig:
+    """The `FaultsConfig` of a ``faults`` cell (its ``program`` text read, ``bound`` as
+    ``seconds``); `ConfigError` naming the sweep's field when it is refused."""
     return _FAULTS.build({**c, "program": program_fields(c.get("program"))})
 
 
@@ -281,7 +292,7 @@ def _faults_refusal(c: Mapping[str, Any]) -> str | None:
     from sim.scenarios.faults import fault_setup, reboot_refusal
 
     try:
-        config = _faults_config(c)
+        config = faults_config(c)
         refused = reboot_refusal(config, fault_setup(config))  # the program's fields, too
     except ConfigError as err:
         refused = str(err)
@@ -291,7 +302,7 @@ def _faults_refusal(c: Mapping[str, Any]) -> str | None:
 def _faults(c: Mapping[str, Any]) -> Figures:
     from sim.scenarios.faults import run
 
-    result = run(_faults_config(c))
+    result = run(faults_config(c))
     data = result.to_json()
     data["recover"] = result.recover.to_json()
     figures = {name: data.get(source) for name, source in _FAULTS_FIGURES.items()}
