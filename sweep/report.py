@@ -11,8 +11,8 @@
   plotted as points with their intervals;
 - ``faults``: per group of cells (every field that varies but the seed and the side), the
   stand rate pooled over seeds and sides with its Wilson 95% interval, the times to stand
-  (from power-up, and from the fault), the messages sent until the loop stood, relapses and
-  wall seconds a run; plotted as the rate against the loss or the reboot moment;
+  (from power-up, and from the fault), the messages sent until the loop stood, relapses, and
+  wall and CPU seconds a run; plotted as the rate against the loss or the reboot moment;
 - ``calibrate``: cells, seconds per cell and cells per worker.
 
 Cells stopped by a limit or failed are counted under the table, with the first reason.
@@ -268,8 +268,9 @@ def _faults_table(study: Study, rows: Sequence[Row]) -> str:
     head = " | ".join(keys)
     lines = [
         f"| {head} | runs | stood and rolled | rate | 95% interval | stood at (median, range) "
-        "| after the fault | messages until it stood (median) | relapses (mean) | wall s a run |",
-        "|---" * (len(keys) + 9) + "|",
+        "| after the fault | messages until it stood (median) | relapses (mean) | wall s a run "
+        "| CPU s a run |",
+        "|---" * (len(keys) + 10) + "|",
     ]
     for key, group in groups.items():
         runs, ok = len(group), sum(bool(r["success"]) for r in group)
@@ -284,7 +285,8 @@ def _faults_table(study: Study, rows: Sequence[Row]) -> str:
             f"| {values} | {runs} | {ok} | {ok / runs:.2f} | [{lo:.2f}, {hi:.2f}] | "
             f"{_spread(stood)} | {_spread(after)} | "
             f"{f'{statistics.median(sent):,.0f}' if sent else '--'} | "
-            f"{sum(relapses) / runs:.1f} | {_seconds(group) / runs:.1f} |"
+            f"{sum(relapses) / runs:.1f} | {_seconds(group) / runs:.1f} | "
+            f"{sum(_cpu(r) for r in group) / runs:.1f} |"
         )
     return "\n".join(lines)
 
