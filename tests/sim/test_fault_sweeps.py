@@ -87,9 +87,10 @@ def reboot(
 
 def test_at_moves_the_reboot_to_the_moment_asked(capsys: pytest.CaptureFixture[str]) -> None:
     # Module 3 reboots at the first control step at or after --at: the bridge records its
-    # Start's note (mode IDLE) at that moment, and nothing of the kind before it.
-    for at in (0.6, 1.9):
-        data = reboot(capsys, "restart", "--at", str(at), "--module", "3")
+    # Start's note at that moment, mode IDLE (the sequence began at 1.5 s: it was in
+    # RECOVERY; rebooted before, while still IDLE, its Start would note nothing).
+    for at in (1.8, 2.9):
+        data = reboot(capsys, "restart", "--at", str(at), "--module", "3", seconds=3.5)
         assert data["module"] == 3
         assert at <= data["fired"] < at + TICK
         first = data["rebooted"][0]

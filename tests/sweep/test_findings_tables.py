@@ -415,3 +415,46 @@ def test_the_readme_s_recovery_table_is_the_committed_sweeps_s() -> None:
     eight = recover_rows("recover_n8_n10", modules=8)
     cell = f"| 0/{len(eight)}: stands on end, topples out of its plane at {toppled(eight)}"
     assert cell in readme and not any(r["success"] for r in eight), cell
+
+
+def test_the_fault_baselines_are_the_committed_sweeps_s() -> None:
+    lines = report("faults_loss_baseline").splitlines()
+    assert len(lines) == 7 and all(line in section("Sweeps") for line in lines)
+    text = " ".join(section("Simulation").split())
+    sweeps = " ".join(section("Sweeps").split())
+    reboots, losses = ok("faults_reboot_baseline"), ok("faults_loss_baseline")
+    assert len(reboots) == 26 and len(losses) == 10
+    fired = [float(r["fired"]) for r in reboots]
+    late = [float(r["final_tilt"]) for r in reboots if float(r["fired"]) >= 15]
+    early = [float(r["final_tilt"]) for r in reboots if float(r["fired"]) < 15]
+    restart = [r for r in reboots if r["fault"] == "restart"]
+    leader = [r for r in reboots if r["fault"] == "restart-leader"]
+    assert len(restart) == len(leader) == 13
+    assert all(r["led_before"] == 1 and str(r["leaders_after"]) == "1" for r in restart)
+    assert all(r["terminated"] is None for r in restart)
+    assert all(r["led_before"] == 1 and r["leaders_after"] is None for r in leader)
+    assert all(r["relapses"] == 1 for r in reboots)
+    by_loss: dict[float, list[Row]] = {}
+    for r in losses:
+        by_loss.setdefault(float(r["loss"]), []).append(r)
+    clean = by_loss.pop(0.0)
+    sent = sorted(int(r["messages_sent"]) for r in clean)
+    relapses = [statistics.mean(int(r["relapses"]) for r in by_loss[p]) for p in sorted(by_loss)]
+    walls = [float(r["seconds"]) for r in reboots + losses]
+    cpus = [float(r["cpu_seconds"]) for r in reboots + losses]
+    claims = [
+        f"{sum(bool(r['success']) for r in reboots)} of 26 reboots stand, at "
+        f"{min(fired):g}-{max(fired):g} s",
+        f"axle {min(late):.1f}-{max(late):.1f}° from horizontal",
+        f"it ends flat ({min(early):.1f}-{max(early):.1f}°)",
+        f"{sum(bool(r['success']) for r in clean)} of 2 stand at 0% "
+        f"(at {min(float(r['stood_at']) for r in clean):.1f} s, {sent[0]:,}-{sent[-1]:,} messages",
+        f"{sum(bool(r['success']) for rs in by_loss.values() for r in rs)} of 8 at 2-20% "
+        f"({', '.join(f'{x:g}' for x in relapses[:-1])} and {relapses[-1]:g} relapses",
+        f"A run took {min(walls):.0f}-{max(walls):.0f} s of wall time "
+        f"({min(cpus):.0f}-{max(cpus):.0f} CPU s)",
+    ]
+    for claim in claims:
+        assert claim in text, claim
+    assert f"0 of {len(restart)} stand after `restart` and 0 of {len(leader)}" in sweeps
+    assert not any(r["success"] for r in reboots)
