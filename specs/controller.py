@@ -59,11 +59,14 @@ from specs.views import layers
 from specs.world import World, WorldSystem, controller_oracles
 
 __all__ = [
+    "FAULTS",
+    "ProgramConfig",
     "controller_properties",
     "controller_system",
     "modes_agree",
     "modes_of",
     "off_loop_idle",
+    "resilience_properties",
     "stands_after",
 ]
 
