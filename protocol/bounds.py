@@ -16,6 +16,23 @@ Loop detection (section *Loop detection*, `tests/specs/test_loop_bounds.py`):
 - `stabilisation_bound`: every ``isInLoop`` equals the truth, for ever, at most
   ``max((n - 1) * D + T, 2G + (n - 2) * D)`` ticks after the last topology change.
 
+Connection sensing (sections *Loop detection* and *Faults*, `protocol.ac`):
+
+- `ac_lag`: a new link is reported at most ``k·P + D`` ticks after it is made (the first
+  probe within ``P + D``, then ``k - 1`` more, ``P`` apart); this is the lag `min_period`
+  adds in a stack;
+- `ac_removal_lag`: a removed link is reported at most ``W + 1`` ticks after it broke
+  (`tests/specs/test_ac_loss.py` measures both on the checker);
+- `min_window`: ``W >= P + D``, or a present link flaps on a lossless network;
+- `loss_run`: how many probes in a row must be lost before a present link reads missing
+  when every hop takes the same time (``floor(W / P)``; ``floor((W - D) / P)`` at worst
+  when a hop takes any time up to D);
+- `lossy_window`: the window of the lossy profile (`protocol.controller.ControllerConfig.lossy`),
+  ``LOSSY_RUN`` probes lost in a row on the worst schedule: ``W = LOSSY_RUN·P + D``. With
+  ``LOSSY_RUN = 12`` a link holds with under one false flip per 1,000 hours up to 20% loss
+  and a break is read within ``W + 1`` ticks (14 at P = D = 1: 0.47 s at 30 Hz), section
+  *Faults* of the findings.
+
 Ring size (section *Ring size and leader election*):
 
 - `min_quiet`: deciding the estimate after ``Q`` quiet ticks is safe from ``Q = N * D + 1``
@@ -27,23 +44,65 @@ Examples
 (11, 20, 30)
 >>> min_quiet(10, 1)
 11
+>>> ac_lag(1, 1), ac_lag(1, 1, confirm=3), ac_removal_lag(10), min_window(1, 1), loss_run(1, 9)
+(2, 4, 11, 2, 9)
 """
 
 from __future__ import annotations
 
 __all__ = [
+    "LOSSY_CONFIRM",
+    "LOSSY_RUN",
     "ac_lag",
+    "ac_removal_lag",
+    "loss_run",
+    "lossy_window",
     "min_period",
     "min_quiet",
     "min_timeout",
+    "min_window",
     "settling_bound",
     "stabilisation_bound",
 ]
 
 
-def ac_lag(period: int, delay: int) -> int:
-    """Ticks AC may take to report a new link: the next probe, then its delivery (``P + D``)."""
+LOSSY_RUN = 12
+"""Probes lost in a row before the lossy profile reads a present link missing (at worst)."""
+
+LOSSY_CONFIRM = 2
+"""The lossy profile's hysteresis: probes before a missing port reads connected again."""
+
+
+def ac_lag(period: int, delay: int, *, confirm: int = 1) -> int:
+    """Ticks AC may take to report a new link: the next probe, then its delivery, and with
+    hysteresis ``k - 1`` probes more (``k·P + D``; ``P + D`` without)."""
+    return confirm * period + delay
+
+
+def ac_removal_lag(window: int) -> int:
+    """Ticks AC may take to report a removed link: ``W + 1`` (silent ports read missing)."""
+    return window + 1
+
+
+def min_window(period: int, delay: int) -> int:
+    """The smallest window ``W`` with which a present link never reads missing: ``P + D``."""
     return period + delay
+
+
+def loss_run(period: int, window: int) -> int:
+    """Probes lost in a row that make a present link read missing, every hop taking the same
+    time: the ``floor(W / P)`` probes due in the window after the last one that arrived."""
+    return window // period
+
+
+def lossy_window(period: int, delay: int, *, run: int = LOSSY_RUN) -> int:
+    """The window with which ``run`` probes in a row must be lost, whatever each hop takes
+    up to ``D``, before a present link reads missing: ``run·P + D``.
+
+    >>> lossy_window(1, 1), lossy_window(2, 1, run=3)
+    (13, 7)
+    """
+    return run * period + delay
 
 
 def min_period(n: int, delay: int, *, memory: int = 1, lag: int = 0) -> int:

@@ -46,7 +46,15 @@ from typing import Any
 
 from protocol.ac import AdaptiveCommunication
 from protocol.automaton import Automaton, Stack
-from protocol.bounds import ac_lag, min_period, min_quiet, min_timeout
+from protocol.bounds import (
+    LOSSY_CONFIRM,
+    ac_lag,
+    lossy_window,
+    min_period,
+    min_quiet,
+    min_timeout,
+    min_window,
+)
 from protocol.election import Election, Rounds
 from protocol.hormone import Forward, Hormone
 from protocol.layers import Gated, Given
@@ -98,9 +106,12 @@ class ControllerConfig:
         D, the delivery deadline the bounds assume (ticks from a send to its receipt).
     plans
         The recovery table: one `Plan` or one per `Side` (default: a toy table of 3 steps).
-    probe_period, probe_window
-        AC's P and W (W defaults to P + D, the smallest that never reports a present link
-        missing).
+    probe_period, probe_window, probe_confirm
+        AC's P, W and k (`protocol.ac`): W defaults to P + D, the smallest that never
+        reports a present link missing; k (probes before a missing port reads connected
+        again) to 1, the paper's AC. A new link is reported within k·P + D ticks (the lag
+        the hormone period allows for), a removed one within W + 1. `ControllerConfig.lossy`
+        is the profile for lossy links (docs/findings.md, *Faults*).
     hormone_period, timeout, numbers
         NOTALOOP's G (default: the smallest live one with AC's lag), T (default: the
         smallest with no false loop) and R (3: fresh numbers need R > 1).
@@ -134,6 +145,7 @@ class ControllerConfig:
     plans: Plan | Mapping[Side, Plan] | None = field(default=None, compare=False)
     probe_period: int = 1
     probe_window: int | None = None
+    probe_confirm: int = 1
     hormone_period: int | None = None
     timeout: int | None = None
     numbers: int = 3
@@ -179,16 +191,21 @@ class ControllerConfig:
 
     def _defaults(self) -> dict[str, int | None]:
         n, d = self.modules, self.delay
-        lag = ac_lag(self.probe_period, d) if self.types is Source.PROTOCOL else 0
-        period = self.hormone_period or min_period(n, d, lag=lag)
+        period = self.hormone_period or min_period(n, d, lag=self._ac_lag())
         return {
-            "probe_window": self.probe_period + d,
+            "probe_window": min_window(self.probe_period, d),
             "hormone_period": period,
             "timeout": min_timeout(n, d, period),
             "quiet": min_quiet(n, d),
             "election_ids": n,
             "retransmit": self.circuit + 1 if self.advance is not Advance.TIMER else None,
         }
+
+    def _ac_lag(self) -> int:
+        """Ticks AC may take to report a new link (0 with oracle types): ``k·P + D``."""
+        if self.types is not Source.PROTOCOL:
+            return 0
+        return ac_lag(self.probe_period, self.delay, confirm=max(1, self.probe_confirm))
 
     @property
     def circuit(self) -> int:
@@ -199,11 +216,12 @@ class ControllerConfig:
         n, d = self.modules, self.delay
         g, t, q = self.hormone_period, self.timeout, self.quiet
         assert g is not None and t is not None and q is not None
-        lag = ac_lag(self.probe_period, d) if self.types is Source.PROTOCOL else 0
+        lag = self._ac_lag()
         if g < min_period(n, d, lag=lag):
             raise ControllerError(
                 f"hormone_period {g} is below {min_period(n, d, lag=lag)}, the smallest with "
                 f"which hormones cannot circulate a closed loop of {n} at D = {d} for ever"
+                + (f" (AC's lag k·P + D = {lag})" if self.probe_confirm > 1 else "")
             )
         if t < min_timeout(n, d, g):
             raise ControllerError(
@@ -221,10 +239,19 @@ class ControllerConfig:
             )
         if self.ids < 2 and self.sizes is Source.PROTOCOL:
             raise ControllerError(f"ids {self.ids}: with one id every ring beyond 2 is sized wrong")
-        if self.probe_window is not None and self.probe_window < self.probe_period + d:
+        if self.probe_window is not None and self.probe_window < min_window(self.probe_period, d):
             raise ControllerError(
                 f"probe_window {self.probe_window} is below P + D = {self.probe_period + d}: a "
                 "present link would be reported missing"
+            )
+        if self.probe_period < 1:
+            raise ControllerError(
+                f"probe_period {self.probe_period} is below 1: AC probes every P >= 1 ticks"
+            )
+        if self.probe_confirm < 1:
+            raise ControllerError(
+                f"probe_confirm {self.probe_confirm} is below 1: a port must hear at least one "
+                "probe before it reads connected"
             )
         for side, plan in self.plan_set().items():
             if plan.modules != n:
@@ -248,6 +275,26 @@ class ControllerConfig:
             "switch_at_landing": False,
             "fixed_detection": False,
             "check": False,
+        }
+        options.update(changes)
+        return cls(**options)
+
+    @classmethod
+    def lossy(cls, **changes: Any) -> ControllerConfig:
+        """The profile for lossy links: AC's window ``W = 12·P + D`` (`protocol.bounds.
+        lossy_window`: 12 probes lost in a row before a present link reads missing, on the
+        worst schedule) and ``k = 2`` probes to read a link again. At P = D = 1: under one
+        false flip per link per 1,000 hours up to 20% loss, a break read within 14 ticks
+        (0.47 s at 30 Hz), a new link within k·P + D = 3 (docs/findings.md, *Faults*).
+
+        >>> c = ControllerConfig.lossy(modules=6, delay=1)
+        >>> c.probe_window, c.probe_confirm, c.hormone_period
+        (13, 2, 9)
+        """
+        given = {f.name: f.default for f in fields(cls)} | changes
+        options: dict[str, Any] = {
+            "probe_window": lossy_window(given["probe_period"], given["delay"]),
+            "probe_confirm": LOSSY_CONFIRM,
         }
         options.update(changes)
         return cls(**options)
@@ -290,7 +337,10 @@ def program(config: ControllerConfig) -> Stack:
         assert config.probe_window is not None
         layers.append(
             AdaptiveCommunication(
-                period=config.probe_period, window=config.probe_window, oriented=fixed
+                period=config.probe_period,
+                window=config.probe_window,
+                oriented=fixed,
+                confirm=config.probe_confirm,
             )
         )
     assert config.hormone_period is not None and config.timeout is not None

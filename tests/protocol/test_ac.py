@@ -69,3 +69,44 @@ def test_other_messages_are_ignored_and_parameters_are_checked() -> None:
     assert ac.step(ac.initial(), Receive(Port.FRONT, "hello"))[0].state == ac.initial()
     with pytest.raises(ValueError, match="P >= 1"):
         AdaptiveCommunication(period=0, window=1)
+
+
+# -- hysteresis (confirm = k) ---------------------------------------------------------------------
+def _run(ac: AdaptiveCommunication, script: str) -> list[bool]:
+    """Feed ``script`` (``r``: a probe arrives on FRONT, ``t``: a tick); FRONT's reading after
+    each event."""
+    s, seen = ac.initial(), []
+    for c in script:
+        event = Receive(Port.FRONT, Probe(None)) if c == "r" else Tick()
+        s = ac.step(s, event)[0].state
+        seen.append(Port.FRONT in ac.connected_ports(s))
+        assert 0 <= s.pending[Port.FRONT] < ac.confirm  # a saturating counter, below k
+    return seen
+
+
+def test_without_confirm_every_state_is_the_papers_ac() -> None:
+    events = [Start(), Receive(Port.FRONT, Probe(None)), Tick(), Receive(Port.BACK, Probe(None))]
+    events += [Tick()] * 4 + [Receive(Port.FRONT, Probe(Port.BACK))]
+    plain = AdaptiveCommunication(period=2, window=3)
+    one = AdaptiveCommunication(period=2, window=3, confirm=1)
+    a = b = plain.initial()
+    for event in events:
+        (oa,), (ob,) = plain.step(a, event), one.step(b, event)
+        a, b = oa.state, ob.state
+        assert a == b and oa.effects == ob.effects and a.pending == (0,) * 6
+    assert len(a) == 4 and a[:3] == (a.heard, a.phase, a.peer)
+
+
+def test_with_confirm_k_a_port_reads_connected_at_its_kth_probe_within_the_window() -> None:
+    ac = AdaptiveCommunication(period=1, window=2, confirm=3)
+    assert _run(ac, "rtrtr") == [False, False, False, False, True]
+    # a silence longer than W between two probes starts the streak over
+    assert _run(ac, "rtttrtrtr") == [False] * 8 + [True]
+    # the miss side does not change: W + 1 silent ticks and a connected port reads missing
+    assert _run(ac, "rrr" + "ttt") == [False, False, True, True, True, False]
+
+
+def test_with_confirm_one_probe_reconnects_and_k_is_checked() -> None:
+    assert _run(AdaptiveCommunication(period=1, window=1), "rttr") == [True, True, False, True]
+    with pytest.raises(ValueError, match="k >= 1"):
+        AdaptiveCommunication(period=1, window=1, confirm=0)

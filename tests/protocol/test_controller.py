@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from protocol.bounds import ac_lag, min_period, min_quiet, min_timeout
+from protocol.bounds import LOSSY_CONFIRM, ac_lag, lossy_window, min_period, min_quiet, min_timeout
 from protocol.controller import (
     LAYERS,
     ControllerConfig,
@@ -43,6 +43,9 @@ def test_the_defaults_are_the_derived_bounds(n: int, d: int) -> None:
         ({"numbers": 1}, "numbers must be at least 2"),
         ({"ids": 1}, "ids 1"),
         ({"probe_window": 1}, "probe_window 1 is below"),
+        ({"probe_confirm": 0}, "probe_confirm 0 is below 1"),
+        ({"probe_period": 0}, "probe_period 0 is below 1"),
+        ({"probe_confirm": 3, "hormone_period": 9}, r"below 10, .* \(AC's lag k·P \+ D = 4\)"),
         ({"modules": 1}, "modules must be at least 2"),
         ({"delay": -1}, "delay must not be negative"),
         ({"plans": Plan.toy(modules=4, steps=2)}, "is for 4 modules, not 6"),
@@ -52,6 +55,28 @@ def test_the_defaults_are_the_derived_bounds(n: int, d: int) -> None:
 def test_unsafe_combinations_are_refused_naming_the_field(changes: dict, match: str) -> None:
     with pytest.raises(ControllerError, match=match):
         ControllerConfig(**{"modules": 6, "delay": 1, **changes})
+
+
+@pytest.mark.parametrize(("k", "d"), [(1, 1), (2, 1), (3, 2)])
+def test_the_hormone_period_allows_for_acs_lag_with_hysteresis(k: int, d: int) -> None:
+    c = ControllerConfig(modules=6, delay=d, probe_confirm=k)
+    assert (
+        c.hormone_period
+        == min_period(6, d, lag=k * 1 + d)
+        == min_period(6, d, lag=ac_lag(1, d, confirm=k))
+    )
+    assert c.timeout == min_timeout(6, d, c.hormone_period)
+    stack = program(c)
+    assert stack.layers[0].confirm == k  # type: ignore[attr-defined]
+
+
+def test_the_lossy_profile_widens_the_window_and_confirms_twice() -> None:
+    c = ControllerConfig.lossy(modules=6, delay=1)
+    assert (c.probe_window, c.probe_confirm) == (13, 2) == (lossy_window(1, 1), LOSSY_CONFIRM)
+    assert c.hormone_period == min_period(6, 1, lag=3)
+    assert ControllerConfig.lossy(delay=2, probe_period=2).probe_window == 12 * 2 + 2
+    assert ControllerConfig.lossy(probe_window=20).probe_window == 20  # a change wins
+    assert ControllerConfig() == ControllerConfig(probe_window=2, probe_confirm=1)  # unchanged
 
 
 def test_the_papers_program_is_not_checked_and_reads_everything_literally() -> None:
