@@ -291,9 +291,9 @@ class ControllerConfig:
         >>> c.probe_window, c.probe_confirm, c.hormone_period
         (13, 2, 9)
         """
-        given = {f.name: f.default for f in fields(cls)} | changes
+        given: dict[str, Any] = {f.name: f.default for f in fields(cls)} | changes
         options: dict[str, Any] = {
-            "probe_window": lossy_window(given["probe_period"], given["delay"]),
+            "probe_window": lossy_window(int(given["probe_period"]), int(given["delay"])),
             "probe_confirm": LOSSY_CONFIRM,
         }
         options.update(changes)

@@ -8,7 +8,8 @@ per study does the same with its own result type:
   `specs.ringsize_sampling.ErrorSample`;
 - `compose`: `specs.ringsize.ComposedError`;
 - `prism_sle`: `specs.prism_sle.SyncAnalysis`;
-- `recovery`: `specs.recovery_analysis.RecoveryAnalysis`.
+- `recovery`: `specs.recovery_analysis.RecoveryAnalysis`;
+- `ac_loss`: `specs.ac_loss.AcLossAnalysis`.
 
 The configuration was validated when it was made; its ``max_states`` bounds the exploration
 and its ``max_memory`` is in force around the work (`specs.study_config.bounded`): a study
@@ -31,6 +32,7 @@ from typing import TYPE_CHECKING, overload
 from protocol.election import Rounds
 from protocol.network import Order
 from specs.analysis_config import (
+    AcLossAnalysisConfig,
     AnalysisConfig,
     ComposeAnalysisConfig,
     ElectionAnalysisConfig,
@@ -41,13 +43,14 @@ from specs.analysis_config import (
 from specs.study_config import bounded
 
 if TYPE_CHECKING:
+    from specs.ac_loss import AcLossAnalysis
     from specs.election_analysis import ElectionAnalysis
     from specs.prism_sle import SyncAnalysis
     from specs.recovery_analysis import RecoveryAnalysis
     from specs.ringsize import ComposedError, ErrorProbability
     from specs.ringsize_sampling import ErrorSample
 
-__all__ = ["analyse", "compose", "election", "prism_sle", "recovery", "ringsize"]
+__all__ = ["ac_loss", "analyse", "compose", "election", "prism_sle", "recovery", "ringsize"]
 
 
 def election(config: ElectionAnalysisConfig) -> ElectionAnalysis:
@@ -125,6 +128,25 @@ def recovery(config: RecoveryAnalysisConfig) -> RecoveryAnalysis:
     return RecoveryAnalysis(advance, worst, formula, timed)
 
 
+def ac_loss(config: AcLossAnalysisConfig) -> AcLossAnalysis:
+    """AC on a lossy link: false flips, the time to read a break, three ways."""
+    from specs.ac_loss import analyse_ac_loss
+
+    with bounded(config):
+        return analyse_ac_loss(
+            config.losses,
+            period=config.period,
+            window=config.ac_window,
+            confirm=config.confirm,
+            delay=config.delay,
+            tick=config.tick,
+            storm=config.storm,
+            plot=config.plot,
+            windows=config.windows,
+            max_states=config.max_states,
+        )
+
+
 @overload
 def analyse(config: ElectionAnalysisConfig) -> ElectionAnalysis: ...
 @overload
@@ -135,6 +157,8 @@ def analyse(config: ComposeAnalysisConfig) -> ComposedError: ...
 def analyse(config: PrismSleConfig) -> SyncAnalysis: ...
 @overload
 def analyse(config: RecoveryAnalysisConfig) -> RecoveryAnalysis: ...
+@overload
+def analyse(config: AcLossAnalysisConfig) -> AcLossAnalysis: ...
 def analyse(
     config: AnalysisConfig,
 ) -> (
@@ -143,7 +167,8 @@ def analyse(
     | ErrorSample
     | ComposedError
     | SyncAnalysis
-    | (RecoveryAnalysis)
+    | RecoveryAnalysis
+    | AcLossAnalysis
 ):
     """The result of the study ``config`` configures (see the module's list)."""
     if isinstance(config, ElectionAnalysisConfig):
@@ -156,4 +181,6 @@ def analyse(
         return prism_sle(config)
     if isinstance(config, RecoveryAnalysisConfig):
         return recovery(config)
+    if isinstance(config, AcLossAnalysisConfig):
+        return ac_loss(config)
     raise TypeError(f"{type(config).__name__} configures no analysis (see specs.analysis_config)")

@@ -10,7 +10,8 @@ line naming the field, so a script is refused what the command line is:
   ``sample``) from seeded random runs;
 - `ComposeAnalysisConfig`: ring size with a quiet period, then election on the learned size;
 - `PrismSleConfig`: PRISM's synchronous leader election case study, with our automata;
-- `RecoveryAnalysisConfig`: hop-counted recovery, worst-case and expected ticks.
+- `RecoveryAnalysisConfig`: hop-counted recovery, worst-case and expected ticks;
+- `AcLossAnalysisConfig`: AC on a lossy link, false flips and the time to read a break.
 
 The exploring ones derive from `specs.study_config.Limits` (``max_states``, ``max_memory``).
 A field declared ``int`` with no default (``modules``) must be given. `ANALYSES` names them
@@ -36,7 +37,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from fractions import Fraction
+from pathlib import Path
 
+from protocol.bounds import LOSSY_CONFIRM, lossy_window, min_window
 from protocol.config import Config, ConfigError, option
 from protocol.election import Rounds
 from protocol.network import Order
@@ -48,6 +51,7 @@ from specs.study_config import Catalogue, Limits, require_draws
 __all__ = [
     "ANALYSES",
     "MAX_EXACT_IDS",
+    "AcLossAnalysisConfig",
     "AnalysisConfig",
     "ComposeAnalysisConfig",
     "ElectionAnalysisConfig",
@@ -239,12 +243,117 @@ class RecoveryAnalysisConfig(Config):
             raise ConfigError(f"tick must be positive, got {self.tick}")
 
 
+MAX_WINDOW = 40
+"""The largest AC window studied (the exact chains grow with W; 1 s is 30 ticks)."""
+
+
+def _loss_list(text: str) -> tuple[Fraction, ...]:
+    """``"0,1/100,0.05"`` as fractions, each in [0, 1), or `ConfigError` naming ``loss``."""
+    out = []
+    for raw in text.split(","):
+        word = raw.strip()
+        try:
+            value = Fraction(word)
+        except (ValueError, ZeroDivisionError):
+            raise ConfigError(
+                f"loss needs fractions such as 1/10 or 0.1, comma-separated, got {word[:40]!r}"
+            ) from None
+        if not 0 <= value < 1:
+            raise ConfigError(f"loss must be at least 0 and below 1, got {word[:40]}")
+        out.append(value)
+    if len(out) > 12:
+        raise ConfigError(f"loss takes at most 12 values, got {len(out)}")
+    return tuple(out)
+
+
+@dataclass(frozen=True, kw_only=True)
+class AcLossAnalysisConfig(Limits):
+    """``rolltrack analyze ac-loss``: AC on one docked link whose probes are each lost with
+    probability ``loss``: P(one decision flips), the expected ticks to a false open and the
+    false flips per link per 1,000 hours, the ticks to read a real break; Markov engine,
+    closed form and, with ``storm``, Storm (`specs.ac_loss`)."""
+
+    loss: str = option(
+        "0,1/100,1/50,1/20,1/10,1/5",
+        "loss probabilities, comma-separated (1/10 or 0.1)",
+        metavar="P,...",
+    )
+    period: int = option(1, "AC's probe period P", metavar="P", low=1, high=4)
+    window: int | None = option(
+        None,
+        "AC's window W (default the lossy profile's 12·P + D)",
+        metavar="W",
+        low=0,
+        high=MAX_WINDOW,
+        why="the exact chains grow with W; a second is 30 ticks",
+    )
+    confirm: int = option(
+        LOSSY_CONFIRM, "probes k before a missing port reads connected", metavar="K", low=1, high=4
+    )
+    delay: int = option(
+        0,
+        "0: every hop takes the same time (the simulator); D: any time up to D (min and max "
+        "over schedulers)",
+        metavar="D",
+        low=0,
+        high=2,
+        why="each tick of deadline multiplies the states",
+    )
+    tick: float = option(1 / 30, "seconds per tick", metavar="SECONDS")
+    storm: bool = option(False, "ask Storm every question too (exit 1 if it differs)")
+    plot: Path | None = option(  # noqa: RUF009 (a Path is immutable)
+        None, "draw the trade-off curves (.png)", metavar="FILE"
+    )
+    max_window: int = option(20, "the plot's largest window", metavar="W", low=2, high=MAX_WINDOW)
+
+    @property
+    def losses(self) -> tuple[Fraction, ...]:
+        """``loss``, parsed."""
+        return _loss_list(self.loss)
+
+    @property
+    def ac_window(self) -> int:
+        """``window``, resolved: the lossy profile's ``12·P + D`` when not given."""
+        return lossy_window(self.period, self.delay) if self.window is None else self.window
+
+    @property
+    def windows(self) -> tuple[int, ...]:
+        """The plot's windows: ``P + D`` to ``max_window``."""
+        return tuple(range(min_window(self.period, self.delay), self.max_window + 1))
+
+    def validate(self) -> None:
+        self.losses  # noqa: B018 (refuses a bad list)
+        low = min_window(self.period, self.delay)
+        if self.ac_window < low:
+            raise ConfigError(
+                f"window {self.ac_window} is below P + D = {low}: a present link would read "
+                "missing without any loss"
+            )
+        if self.ac_window > MAX_WINDOW:
+            raise ConfigError(
+                f"window must be at most {MAX_WINDOW} (the default 12·P + D is "
+                f"{self.ac_window} here), got {self.ac_window}"
+            )
+        if not self.tick > 0:
+            raise ConfigError(f"tick must be positive, got {self.tick}")
+        if self.plot is not None and self.max_window < low:
+            raise ConfigError(f"max_window {self.max_window} is below P + D = {low}")
+        if self.storm:
+            from protocol.checker.storm import available
+
+            if not available():
+                raise ConfigError(
+                    "storm needs stormpy: pip install 'rolltrack[storm]' (the stormpy wheels)"
+                )
+
+
 AnalysisConfig = (
     ElectionAnalysisConfig
     | RingSizeAnalysisConfig
     | ComposeAnalysisConfig
     | PrismSleConfig
     | RecoveryAnalysisConfig
+    | AcLossAnalysisConfig
 )
 """The configuration of any ``analyze`` study."""
 
@@ -256,6 +365,7 @@ ANALYSES = Catalogue(
         "compose": ComposeAnalysisConfig,
         "prism-sle": PrismSleConfig,
         "recovery": RecoveryAnalysisConfig,
+        "ac-loss": AcLossAnalysisConfig,
     },
 )
 """The ``analyze`` studies by name; a record's ``analysis`` key names one."""

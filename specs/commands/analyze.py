@@ -8,7 +8,11 @@
   period, then election on the learned size: the probability it does not end well;
 - ``analyze prism-sle --modules N --ids K``: the PRISM synchronous leader election case study
   rebuilt from our automata, next to the published value;
-- ``analyze recovery --modules N``: worst-case and expected ticks of hop-counted recovery.
+- ``analyze recovery --modules N``: worst-case and expected ticks of hop-counted recovery;
+- ``analyze ac-loss [--loss 0,1/10] [--window W] [--confirm K] [--storm] [--plot FILE]``:
+  AC on a lossy link: P(one decision flips), the expected ticks to a false open and the false
+  flips per link per 1,000 hours, the ticks to read a break; Markov engine next to the closed
+  form (and Storm), one row per loss; exit 1 when Storm differs.
 
 Each study's flags are generated from its configuration (`specs.analysis_config`) and run by
 `specs.analyses.analyse`, so a script gets the same numbers and the same refusals.
@@ -37,6 +41,7 @@ from protocol.config import Config, ConfigError, option
 from protocol.network import NetworkError
 from specs.analysis_config import (
     ANALYSES,
+    AcLossAnalysisConfig,
     AnalysisConfig,
     ComposeAnalysisConfig,
     ElectionAnalysisConfig,
@@ -48,6 +53,7 @@ from specs.commands.studies import add_study, study_config
 from specs.registry import MAX_STATES, SpecError
 
 if TYPE_CHECKING:
+    from specs.ac_loss import AcLossAnalysis
     from specs.election_analysis import ElectionAnalysis
     from specs.prism_sle import SyncAnalysis
     from specs.recovery_analysis import RecoveryAnalysis
@@ -77,12 +83,18 @@ _HELP = {
     "compose": "ring size (quiet period) then election",
     "prism-sle": "PRISM synchronous leader election, with our automata",
     "recovery": "hop-counted recovery: worst-case and expected ticks to the end",
+    "ac-loss": "AC on a lossy link: false flips, time to read a break",
 }
 
 _DESCRIPTION = {
     "recovery": "How long recovery takes: the worst case over every schedule (ticks, and "
     "seconds at a given tick length), and the expected ticks when each message is lost "
     "with probability --loss (the fixed reading retransmits; the paper's cannot).",
+    "ac-loss": "Connection sensing on one docked link whose probes are each lost with "
+    "probability --loss: the probability one decision flips a present link to missing, the "
+    "expected ticks to such a false open and the false flips per link per 1,000 hours, and "
+    "the ticks to read a real break (Markov engine, closed form, the checker's worst case; "
+    "--storm asks Storm too). Defaults: the lossy profile (W = 12·P + D, k = 2).",
 }
 
 
@@ -107,7 +119,7 @@ def _analyze(args: argparse.Namespace) -> int:
     config = cast("AnalysisConfig", study_config(ANALYSES, args.analysis, args))
     output = config_from(Output, args)
     save = getattr(args, "save_config", None)
-    check_outputs([("--save-config", save)])
+    check_outputs([("--save-config", save), ("--plot", getattr(config, "plot", None))])
     result = analyse(config)
     data, lines = _RENDER[args.analysis](config, result)
     record = ANALYSES.record(config)
@@ -117,7 +129,7 @@ def _analyze(args: argparse.Namespace) -> int:
         print()
     else:
         print("\n".join(lines))
-    return 0
+    return 0 if getattr(result, "agrees", True) else 1
 
 
 def _number(x: Fraction | float) -> str:
@@ -272,11 +284,101 @@ def _recovery(config: RecoveryAnalysisConfig, r: RecoveryAnalysis) -> Lines:
     return data, lines
 
 
+def _decimal(x: Fraction | float | None) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, float) and x == float("inf"):
+        return "never"
+    return f"{float(x):.6g}"
+
+
+def _ac_loss(config: AcLossAnalysisConfig, a: AcLossAnalysis) -> Lines:
+    one = config.delay == 0
+    how = "every hop the same time" if one else f"hops of 0..{config.delay} ticks (min-max)"
+    head = (
+        f"AC on a lossy link: P = {config.period}, W = {config.ac_window}, k = "
+        f"{config.confirm}, {how}; a tick {config.tick * 1000:.4g} ms"
+    )
+    lines = [
+        head,
+        "loss    P(flip)            E[T] ticks (closed form)        flips/link/1000h  "
+        "E[R] ticks  break ticks  states",
+    ]
+    rows = []
+    for n, c in zip(a.rows, a.closed, strict=True):
+        flip = _decimal(n.flips[0]) if one else f"{_decimal(n.flips[0])}-{_decimal(n.flips[1])}"
+        ticks = (
+            _decimal(n.open_ticks[0])
+            if one
+            else f"{_decimal(n.open_ticks[0])}-{_decimal(n.open_ticks[1])}"
+        )
+        lines.append(
+            f"{float(n.loss):<7.2%} {flip:<18} {ticks + ' (' + _decimal(c.open_ticks) + ')':<31} "
+            f"{n.per_1000_hours:<17.4g} {_decimal(n.reconnect_ticks[0]):<11} "
+            f"{_decimal(n.detect_ticks):<12} {n.states:,}"
+        )
+        rows.append(
+            {
+                "loss": str(n.loss),
+                "flip": [str(x) for x in n.flips],
+                "open_ticks": [str(x) for x in n.open_ticks],
+                "reconnect_ticks": [str(x) for x in n.reconnect_ticks],
+                "flips_per_link_per_1000_hours": n.per_1000_hours,
+                "false_close": str(n.false_close),
+                "misread": str(n.misread),
+                "detect_ticks": None if n.detect_ticks is None else str(n.detect_ticks),
+                "states": n.states,
+                "closed_form": {
+                    "run": c.run,
+                    "flip": [str(x) for x in c.flips],
+                    "open_ticks": None if c.open_ticks is None else str(c.open_ticks),
+                    "detect_ticks": c.detect_ticks,
+                },
+            }
+        )
+    worst = a.worst_detection
+    seconds = None if worst is None else worst * config.tick
+    lines.append(
+        f"a real break is read within {worst} ticks ({seconds:.3g} s) whatever is lost "
+        "(checker, every loss pattern and schedule); a false close and a wrong type (neither "
+        "the true one nor none): probability "
+        + ("0" if all(n.false_close == 0 and n.misread == 0 for n in a.rows) else "NOT 0")
+        if seconds is not None
+        else "a real break may never be read (checker)"
+    )
+    data: dict[str, Any] = {
+        "period": config.period,
+        "window": config.ac_window,
+        "confirm": config.confirm,
+        "delay": config.delay,
+        "tick": config.tick,
+        "worst_detection_ticks": worst,
+        "rows": rows,
+    }
+    if a.storm is not None:
+        same = sum(1 for *_, ok in a.storm if ok)
+        lines.append(f"Storm agrees on {same} of {len(a.storm)} numbers (exact fractions)")
+        lines += [
+            f"  {name}: ours {ours}, Storm {theirs}  DIFFERS"
+            for name, ours, theirs, ok in a.storm
+            if not ok
+        ]
+        data["storm"] = [
+            {"question": q, "ours": str(o), "storm": str(t), "agrees": ok}
+            for q, o, t, ok in a.storm
+        ]
+    if a.plot is not None:
+        lines.append(f"plot: {a.plot}")
+        data["plot"] = str(a.plot)
+    return data, lines
+
+
 _RENDER: dict[str, Callable[[Any, Any], Lines]] = {
     "election": _election,
     "ringsize": _ringsize,
     "compose": _compose,
     "prism-sle": _prism,
     "recovery": _recovery,
+    "ac-loss": _ac_loss,
 }
 """Each study's result as JSON data and as its table."""
