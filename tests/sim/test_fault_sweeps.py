@@ -86,15 +86,14 @@ def reboot(
 
 
 def test_at_moves_the_reboot_to_the_moment_asked(capsys: pytest.CaptureFixture[str]) -> None:
-    # Module 3 reboots at the first control step at or after --at: the bridge records its
-    # Start's note at that moment, mode IDLE (the sequence began at 1.5 s: it was in
-    # RECOVERY; rebooted before, while still IDLE, its Start would note nothing).
+    # Module 3 reboots at the first control step at or after --at (`fired`). A reboot starts
+    # from what the program keeps across a power loss (`Automaton.reboot`: nothing, by
+    # default), so no mode changes at that instant; the module's first note comes later.
     for at in (1.8, 2.9):
         data = reboot(capsys, "restart", "--at", str(at), "--module", "3", seconds=3.5)
         assert data["module"] == 3
         assert at <= data["fired"] < at + TICK
-        first = data["rebooted"][0]
-        assert first[0] == pytest.approx(data["fired"]) and first[1:] == ["mode", "IDLE"]
+        assert all(note[0] >= data["fired"] - 1e-9 for note in data["rebooted"])
         assert not data["success"] and not data["passed"] and not data["stood"]
         assert data["messages_sent"] == data["messages_total"] > 0  # it never stood
         assert sum(data["messages_by_layer"].values()) == data["messages_sent"]
