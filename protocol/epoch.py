@@ -245,9 +245,7 @@ class Epoched(Automaton[EpochedState]):
     def _new_epoch(self, state: EpochedState, epoch: int | None) -> Outcomes[EpochedState]:
         if self.restart == "keep":
             return stay((epoch, state[1]))
-        if self.restart == "fresh" or epoch is None:
-            if epoch is None and self.restart == "gate":
-                return stay((None, self.inner.initial()))
+        if self.restart == "fresh" or epoch is None:  # a gate with no epoch: closed
             return stay((epoch, self.inner.initial()))
         return self._wrap(epoch, self.inner.step(self.inner.initial(), Start()))
 

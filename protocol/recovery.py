@@ -61,11 +61,14 @@ Fixes (each off in the paper's reading, see ``docs/findings.md``):
   pose of that step through the reboot (a labelled assumption: the servos keep their
   position while the module's processor restarts). An input withdrawn mid-sequence (the
   size or the leader, while a new epoch re-learns them) suspends the sequence instead of
-  cancelling it; only the mode layer cancels it (the loop opened, or it stood). A leader
-  that finds a sequence under way and nothing of its own in flight -- it rebooted, or has
-  just been told it leads again -- *resumes*: it sends its current message again (the
-  step, or `Done`), and only if it is the sequence's anchor (row 0: the rows are counted
-  from it, so nobody else may drive this sequence). Monitor fields survive a reboot too.
+  cancelling it; only the mode layer cancels it (the loop opened, or it stood). Once a
+  sequence is under way its *anchor* (row 0: the rows are counted from it) drives it,
+  whoever a later epoch elects; an anchor with nothing of its own in flight -- it rebooted,
+  or its sequence was suspended -- *resumes* as soon as it knows N: it sends its current
+  message again (the step, or `Done`). A sequence under way goes on whether the module's
+  mode asks for recovery or not (a module rebooted as the loop stood wakes in ROLL), but not
+  before the module knows N; a new leader waits ``start_wait`` ticks before it starts a
+  sequence of its own. Monitor fields survive a reboot too.
 
 A sequence cancelled or finished (the mode layer stops asking) leaves a module ready for the
 next one: a loop that falls again is recovered again. The mode layer numbers its requests
@@ -457,7 +460,7 @@ class Recovery(Automaton[RecoveryState]):
         if state.retry > 0 and state.awaiting and not state.ended:
             retry = state.retry - 1
             if retry == 0:
-                effects.append(Send(Port.BACK, self._current_message(state)))
+                effects.append(self._resend(state))
                 retry = self._retry_period()
             state = state._replace(retry=retry)
         if state.wait > 0:

@@ -78,7 +78,6 @@ __all__ = [
     "Curve",
     "LinkNumbers",
     "LinkWatch",
-    "LossyPort",
     "Watched",
     "ac_of",
     "analyse_ac_loss",
@@ -164,34 +163,6 @@ class LinkWatch(Automaton[Watched]):
                 stage, first = 2, first or 2
             out.append(Outcome(o.probability, Watched(o.state, stage, first), o.effects))
         return tuple(out)
-
-
-class LossyPort(Automaton[Hashable]):
-    """``inner`` losing each message received on ``port`` with probability ``loss`` (the
-    measured direction of the link; `specs.recovery_analysis.LossyReceipt` loses on every
-    port)."""
-
-    def __init__(self, inner: Automaton[Any], loss: Fraction, port: Port) -> None:
-        if not 0 <= loss < 1:
-            raise SpecError(f"the loss probability must be in [0, 1), got {loss}")
-        self.inner, self.loss, self.port, self.name = inner, Fraction(loss), port, inner.name
-
-    def initial(self) -> Hashable:
-        start: Hashable = self.inner.initial()
-        return start
-
-    def publish(self, state: Hashable) -> Hashable:
-        return self.inner.publish(state)
-
-    def describe(self, state: Hashable) -> str:
-        return self.inner.describe(state)
-
-    def step(self, state: Hashable, event: Event) -> Outcomes[Hashable]:
-        outcomes = self.inner.step(state, event)
-        if not isinstance(event, Receive) or event.port != self.port or not self.loss:
-            return outcomes
-        kept = tuple(Outcome(o.probability * (1 - self.loss), o.state, o.effects) for o in outcomes)
-        return (Outcome(self.loss, state, ()), *kept)
 
 
 def _module0(view: View) -> Watched:
@@ -314,7 +285,7 @@ def lossy_link(
     _check(loss, period, window, confirm, delay)
     ac = ac_of(period, window, confirm)
     watched = LinkWatch(ac)
-    program = LossyReceipt(watched, loss) if both else LossyPort(watched, loss, Port.FRONT)
+    program = LossyReceipt(watched, loss, port=None if both else Port.FRONT)
     topology = Topology(2, [LINK])
     env = Environment(detach=(LINK,), changes=1) if breaks else Environment()
     system = System(topology, program, network=Network(deadline=delay), environment=env)

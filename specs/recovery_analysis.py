@@ -35,6 +35,7 @@ from protocol.checker.model import Action
 from protocol.checker.timing import Settling, settling_time
 from protocol.recovery import Advance, RecoveryState
 from protocol.system import View
+from protocol.topology import Port
 from specs.recovery import recovery_automaton, recovery_system
 from specs.registry import SpecError
 from specs.views import layers
@@ -144,16 +145,21 @@ def worst_formula(
 
 
 class LossyReceipt(Automaton[Hashable]):
-    """``inner`` on a lossy link: each message is lost on receipt with probability ``loss``."""
+    """``inner`` on a lossy link: each message is lost on receipt with probability ``loss``
+    (only those received on ``port``, if given: one direction of a link)."""
 
-    def __init__(self, inner: Automaton[Any], loss: Fraction) -> None:
+    def __init__(self, inner: Automaton[Any], loss: Fraction, *, port: Port | None = None) -> None:
         if not 0 <= loss < 1:
             raise SpecError(f"the loss probability must be in [0, 1), got {loss}")
-        self.inner, self.loss, self.name = inner, Fraction(loss), inner.name
+        self.inner, self.loss, self.port, self.name = inner, Fraction(loss), port, inner.name
 
     def initial(self) -> Hashable:
         start: Hashable = self.inner.initial()
         return start
+
+    def reboot(self, state: Hashable) -> Hashable:
+        kept: Hashable = self.inner.reboot(state)
+        return kept
 
     def publish(self, state: Hashable) -> Hashable:
         return self.inner.publish(state)
@@ -164,6 +170,8 @@ class LossyReceipt(Automaton[Hashable]):
     def step(self, state: Hashable, event: Event) -> Outcomes[Hashable]:
         outcomes = self.inner.step(state, event)
         if not isinstance(event, Receive) or self.loss == 0:
+            return outcomes
+        if self.port is not None and event.port != self.port:
             return outcomes
         kept = tuple(Outcome(o.probability * (1 - self.loss), o.state, o.effects) for o in outcomes)
         lost = Outcome(self.loss, state, ())

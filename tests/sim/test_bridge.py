@@ -96,3 +96,38 @@ def test_weighted_outcomes_are_sampled_reproducibly_from_the_seed() -> None:
     assert heads(1) == heads(1)
     assert heads(1) != heads(2)
     assert all(60 < h < 140 for h in heads(1))  # about a third of 300
+
+
+class _Keeper(Automaton[int]):
+    """Counts ticks; a power loss keeps at most 1 of the count (its non-volatile part)."""
+
+    name = "keeper"
+
+    def initial(self) -> int:
+        return 0
+
+    def reboot(self, state: int) -> int:
+        return min(state, 1)
+
+    def step(self, state: int, event: Event) -> Outcomes[int]:
+        return stay(state + 1 if isinstance(event, Tick) else state)
+
+
+def test_a_reboot_in_the_bridge_keeps_what_the_checker_s_reboot_keeps() -> None:
+    # Both take `Automaton.reboot` then `Start`: after three ticks the count is 3, a reboot
+    # leaves 1 in each (feeding `Start` to the live state, as the bridge did, left 3).
+    from protocol.system import System
+    from protocol.topology import Topology
+
+    bridge = Bridge(_Keeper(), 1, neighbour=lambda end: None)
+    bridge.start(0.0)
+    for k in range(3):
+        bridge.control_step(0.1 * k)
+    assert bridge.states == [3]
+    bridge.restart(0, 0.5)
+    system = System(Topology(1, ()), _Keeper())
+    vec = system.decode(system.initial()[0][1])
+    vec[0] = system.steps.states.id(3)
+    ((_, rebooted),) = system.start_afresh(Fraction(1), vec, 0)
+    assert rebooted is not None
+    assert bridge.states == [1] == [system.steps.states.values[rebooted[0]]]

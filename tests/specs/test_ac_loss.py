@@ -97,7 +97,7 @@ WORST_SCHEDULE = [  # loss, (E[T] on the worst schedule, false flips per link pe
     pytest.param(Fraction(1, 50), (2.4912e20, 8.670e-13), marks=LONG),
     pytest.param(Fraction(1, 20), (4.3116e15, 5.010e-8), marks=LONG),
     (TEN, (1.1111e12, 1.944e-4)),
-    (TWENTY, (3.0518e8, 0.7078)),
+    pytest.param(TWENTY, (3.0518e8, 0.7078), marks=LONG),  # 11 s: make test-long
 ]
 
 

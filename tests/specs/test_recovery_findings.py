@@ -268,3 +268,24 @@ def test_with_a_tenth_of_messages_lost_only_retransmission_ends_recovery_surely(
     assert fixed.completes == pytest.approx(1.0)
     assert fixed.best == pytest.approx(71.72, abs=0.01)
     assert fixed.worst == pytest.approx(131.72, abs=0.01)
+
+
+def test_a_lossy_link_keeps_the_progress_its_module_keeps_across_a_reboot() -> None:
+    # The lossy wrapper hands a reboot to the program inside it: the resilient recovery keeps
+    # its step on a lossy link as on a perfect one (else `analyze recovery --loss` would judge
+    # the resilient reading with its memory wiped).
+    from protocol.automaton import Receive
+    from protocol.orientation import Side
+    from protocol.recovery import StepMsg
+    from protocol.topology import Port
+    from specs.recovery_analysis import LossyReceipt
+
+    r = recovery_automaton(3, reading="resilient", advance=Advance.SETTLE, settle=1, retransmit=4)
+    performed = RecoveryState(step=1, hop=2, size=3, requested=True)
+    lossy = LossyReceipt(r, Fraction(1, 10), port=Port.FRONT)
+    assert lossy.reboot(performed) == r.reboot(performed) != r.initial()
+    assert lossy.reboot(performed).step == 1
+    # only what arrives on the port is lost: a receipt elsewhere is the program's own
+    back = Receive(Port.BACK, StepMsg(2, 1, Side.LEFT))
+    assert lossy.step(performed, back) == r.step(performed, back)
+    assert len(lossy.step(performed, Receive(Port.FRONT, back.msg))) == 2
